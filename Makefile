@@ -1,0 +1,41 @@
+# Two commands do all the set-up on a fresh clone: `make run` and `make test`.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+DEVSTAMP := $(VENV)/.installed-dev
+PIP := $(BIN)/pip install -q --disable-pip-version-check
+
+.PHONY: run test lint format bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	# the CPU wheel first and pinned exactly, so nothing can pull a CUDA build
+	$(PIP) torch==2.13.0 2>&1 | grep -v "is ignored" || true
+	$(BIN)/python -c "import torch; assert torch.__version__.startswith('2.13.0'), torch.__version__"
+	$(PIP) -e . 2>&1 | grep -v "is ignored" || true
+	$(BIN)/python -c "import herd, torchrl, pymunk"
+	touch $@
+
+$(DEVSTAMP): $(STAMP)
+	$(PIP) -e '.[dev,sweep,tensorboard]' 2>&1 | grep -v "is ignored" || true
+	$(BIN)/python -c "import pytest"
+	touch $@
+
+run: $(STAMP)
+	$(BIN)/python -m herd.demo
+
+test: $(DEVSTAMP)
+	$(BIN)/python -m pytest
+
+lint: $(DEVSTAMP)
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+format: $(DEVSTAMP)
+	$(BIN)/ruff format . && $(BIN)/ruff check --fix .
+
+bench: $(STAMP)
+	$(BIN)/python -m herd.bench.env --layout small_empty --steps 300 --seed 0 --json
+
+clean:
+	rm -rf $(VENV) outputs multirun .pytest_cache

@@ -1,0 +1,25 @@
+# World and env options shared by every layout; each conf/env/<layout>.yaml starts from these.
+# Fields of herd/world/config.py (WorldConfig, PhysicsConfig, ControllerConfig); the reward terms live in
+# the `reward` group. Override from the command line, e.g. `env.physics.dt=0.01 env.low_level=herd`.
+layout: small_empty
+low_level: spfa  # how the chosen pixel is executed: spfa (shortest path) | diffusion (given path) | herd
+from_pixels: false  # add a `pixels` RGB frame to every observation (for videos); costs a render per step
+inactivity_cutoff: 100  # steps without a delivery that end the episode
+inactivity_is_terminal: true  # reference: such an episode ends with terminated = truncated = true
+ministep_size: 2.5  # metres per discount step: gamma ** (robot_distance / ministep_size)
+physics:
+  dt: 0.002  # seconds per pymunk step (reference)
+  iterations: 10
+  reset_settle_steps: 1000  # physics steps of settling after a reset, at the reference dt
+  skip_free_motion: true  # integrate the robot without pymunk while it provably touches nothing
+controller:  # rotate-then-translate path follower (reference §6.2)
+  turn_step_deg: 15.0
+  waypoint_moving_threshold: 0.6
+  waypoint_turning_threshold_deg: 10.0
+  not_moving_threshold: 0.005
+  step_limit: 10000  # physics steps per path, at the reference dt
+  target_speed: 0.3
+  speed_gain: 2.0
+  turn_gain: 3.0
+  control_dt: 0.2
+  wrap_heading_test: true  # fix: wrap the arrival heading test at +-pi

@@ -1,0 +1,192 @@
+"""BoxDeliveryEnv: the world as a TorchRL EnvBase, so collectors, buffers, losses and transforms just work."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.envs import EnvBase
+
+from herd.envs.specs import (
+    LOW_LEVEL_MODES,
+    MAX_WAYPOINTS,
+    REWARD_TERMS,
+    STEP_COUNT_KEYS,
+    STEP_FLOAT_KEYS,
+    action_spec,
+    done_spec,
+    observation_spec,
+    reward_spec,
+)
+from herd.world import BoxDeliveryWorld, StepResult, WorldConfig
+from herd.world.actions import check_action
+from herd.world.config import ROBOT_RADIUS
+from herd.world.controller import fix_last_segment, path_headings
+
+_FALSE = torch.zeros(1, dtype=torch.bool)
+
+
+class BoxDeliveryEnv(EnvBase):
+    """One box-delivery room (batch_size ()); batch it with SerialEnv / ParallelEnv.
+
+    Reads `action` (pixel 0..9215) and, unless `low_level='spfa'`, `waypoints` (32, 2) with
+    `waypoints_valid` (32,): the valid points, in order, are the path, start first (no valid point:
+    none supplied). Writes `observation`, `state`, `robot_pose`, and the step outputs of specs.STEP_KEYS
+    (zero at reset). For the distance-based discount point TD0 at specs.DISCOUNT_STEPS_KEY.
+    """
+
+    def __init__(
+        self,
+        config: WorldConfig | dict | None = None,
+        *,
+        seed: int | None = None,
+        low_level: str = "spfa",
+        from_pixels: bool = False,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        if low_level not in LOW_LEVEL_MODES:
+            raise ValueError(f"low_level must be one of {LOW_LEVEL_MODES}, got {low_level!r}")
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.world = BoxDeliveryWorld(config)
+        self.low_level = low_level
+        self.from_pixels = bool(from_pixels)
+        pixels_shape = None
+        if self.from_pixels:  # the frame size depends on the room; measure it on a scratch world
+            scratch = BoxDeliveryWorld(self.world.config)
+            scratch.reset(0)
+            pixels_shape = tuple(scratch.render().shape)
+        self.observation_spec = observation_spec(pixels_shape)
+        self.action_spec = action_spec(with_waypoints=low_level != "spfa")
+        self.reward_spec = reward_spec()
+        self.full_done_spec = done_spec()
+        self._pending_seed: int | None = None
+        self._last_path: np.ndarray | None = None
+        if seed is not None:
+            self.set_seed(seed)
+
+    # --- TorchRL hooks --------------------------------------------------------------------------
+    def _set_seed(self, seed: int | None) -> None:
+        """The next reset calls world.reset(seed); later resets continue that stream."""
+        self._pending_seed = None if seed is None else int(seed)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        seed, self._pending_seed = self._pending_seed, None
+        obs = self.world.reset(seed)
+        self._last_path = None
+        out = self._obs_dict(obs)
+        for key in STEP_FLOAT_KEYS:
+            out[key] = torch.zeros(1, dtype=torch.float32)
+        for key in STEP_COUNT_KEYS:
+            out[key] = torch.zeros(1, dtype=torch.int64)
+        out["collision"] = _FALSE.clone()
+        out["reward_terms"] = {k: torch.zeros(1, dtype=torch.float32) for k in REWARD_TERMS}
+        out["done"], out["terminated"], out["truncated"] = _FALSE.clone(), _FALSE.clone(), _FALSE.clone()
+        return TensorDict(out, batch_size=(), device=self.device)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        res = self._execute(_action(tensordict.get("action", None)), tensordict)
+        self._last_path = res.path
+        done = res.terminated or res.truncated
+        terms = res.reward_terms
+        floats = torch.tensor(
+            [
+                res.reward,
+                res.ministeps,
+                res.robot_distance,
+                res.odometry,
+                *(terms[k] for k in REWARD_TERMS),
+            ],
+            dtype=torch.float32,
+        ).unsqueeze(-1)  # (9, 1): one storage, one row per key
+        flags = torch.tensor([[done], [res.terminated], [res.truncated], [res.collision]])
+        counts = torch.tensor([[res.boxes_delivered], [res.boxes_total]], dtype=torch.int64)
+        out = self._obs_dict(res.obs)
+        out.update(
+            reward=floats[0],
+            steps_to_next_obs=floats[1],
+            robot_distance=floats[2],
+            odometry=floats[3],
+            reward_terms=dict(zip(REWARD_TERMS, floats[4:], strict=True)),
+            done=flags[0],
+            terminated=flags[1],
+            truncated=flags[2],
+            collision=flags[3],
+            boxes_delivered=counts[0],
+            boxes_total=counts[1],
+        )
+        return TensorDict(out, batch_size=(), device=self.device)
+
+    # --- rendering ------------------------------------------------------------------------------
+    def render(self) -> np.ndarray:
+        """uint8 (H, W, 3) top-down RGB frame of the room, with the path executed by the last step."""
+        if self.world.layout is None:
+            raise RuntimeError("call reset() before render()")
+        return self.world.render(self._last_path)
+
+    # --- internals ------------------------------------------------------------------------------
+    def _obs_dict(self, obs: dict[str, np.ndarray]) -> dict:
+        # The world returns fresh arrays every call, so sharing their memory is safe.
+        out = {k: torch.from_numpy(obs[k]) for k in ("observation", "state", "robot_pose")}
+        if self.from_pixels:
+            out["pixels"] = torch.from_numpy(self.world.render(self._last_path))
+        return out
+
+    def _execute(self, action: int, tensordict: TensorDictBase) -> StepResult:
+        """Run the pixel with the configured low level: world shortest path, given path, or HeRD's choice."""
+        world, mode = self.world, self.low_level
+        if mode == "spfa":
+            return world.step(action=action)
+        waypoints = _waypoints(tensordict)
+        if mode == "herd" and self._shortest_path_pushes(action):
+            return world.step(action=action)
+        if waypoints is None:
+            raise ValueError(
+                f"low_level={mode!r} needs a path this step: set 'waypoints' ({MAX_WAYPOINTS}, 2) and "
+                "'waypoints_valid' with at least 2 valid points"
+            )
+        return world.step(path=waypoints)
+
+    def _shortest_path_pushes(self, action: int) -> bool:
+        """Reference §9: the box-in-path test on the SPFA path, as executed (with the last-segment fix)."""
+        world = self.world
+        path = world.plan_path(world.goal_from_action(action))
+        fix_last_segment(path, path_headings(path), ROBOT_RADIUS)
+        return world.path_pushes_box(path)
+
+
+def _action(action: torch.Tensor | None) -> int:
+    if action is None:
+        raise ValueError("the input tensordict has no 'action' (a pixel index in 0..9215)")
+    if action.numel() != 1:
+        raise ValueError(f"action must be one pixel index per env, got shape {tuple(action.shape)}")
+    if action.dtype.is_floating_point or action.dtype == torch.bool:
+        raise ValueError(f"action must be an integer pixel index, got dtype {action.dtype}")
+    return check_action(action.item())
+
+
+def _waypoints(tensordict: TensorDictBase) -> np.ndarray | None:
+    """The valid waypoints as float64 (N, 2), None when no point is valid, or one ValueError."""
+    wp, valid = tensordict.get("waypoints", None), tensordict.get("waypoints_valid", None)
+    if wp is None and valid is None:
+        return None
+    if wp is None or valid is None:
+        raise ValueError("'waypoints' and 'waypoints_valid' must be given together")
+    if tuple(wp.shape) != (MAX_WAYPOINTS, 2):
+        raise ValueError(f"waypoints must have shape ({MAX_WAYPOINTS}, 2), got {tuple(wp.shape)}")
+    if tuple(valid.shape) != (MAX_WAYPOINTS,) or valid.dtype != torch.bool:
+        raise ValueError(
+            f"waypoints_valid must be bool of shape ({MAX_WAYPOINTS},), "
+            f"got {valid.dtype} of shape {tuple(valid.shape)}"
+        )
+    points = wp.detach().cpu().numpy().astype(np.float64)
+    if not np.isfinite(points).all():
+        raise ValueError("waypoints contain NaN or infinite values")
+    mask = valid.cpu().numpy()
+    count = int(mask.sum())
+    if count == 0:
+        return None
+    if count < 2:
+        raise ValueError(
+            "waypoints_valid marks 1 point; a path needs at least 2 (start, goal), or 0 for none supplied"
+        )
+    return points[mask]

@@ -1,0 +1,49 @@
+"""Spatial action to world goal (reference §6.1) and the HeRD box-in-path test (reference §9)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from herd.world.config import BOX_SIZE, LOCAL_MAP_PIXELS, LOCAL_MAP_WIDTH_M, NUM_ACTIONS, PX_PER_M
+
+
+def check_action(action: int) -> int:
+    """The action as a Python int, or one ValueError naming the bad value."""
+    try:
+        a = int(action)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"action must be an integer pixel index in 0..{NUM_ACTIONS - 1}, got {action!r}"
+        ) from None
+    if a != action or not 0 <= a < NUM_ACTIONS:
+        raise ValueError(f"action must be an integer pixel index in 0..{NUM_ACTIONS - 1}, got {action!r}")
+    return a
+
+
+def action_to_goal(action: int, robot_pose: np.ndarray, room_length: float, room_width: float) -> np.ndarray:
+    """World point of a pixel of the robot-centric map, clipped to the room along the ray from the robot."""
+    row, col = divmod(check_action(action), LOCAL_MAP_PIXELS)
+    half = LOCAL_MAP_WIDTH_M / 2
+    right, forward = -half + col / PX_PER_M, half - row / PX_PER_M  # no +0.5 pixel centring (reference)
+    dist = math.hypot(right, forward)
+    heading = (robot_pose[2] + math.atan2(-right, forward) + math.pi) % (2 * math.pi) - math.pi
+    x0, y0 = float(robot_pose[0]), float(robot_pose[1])
+    dx, dy = dist * math.cos(heading), dist * math.sin(heading)
+    ratio = 1.0
+    for start, delta, bound in ((x0, dx, room_length / 2), (y0, dy, room_width / 2)):
+        end = start + delta
+        if abs(end) > bound:
+            ratio = min(ratio, (math.copysign(bound, end) - start) / delta)
+    return np.array([x0 + ratio * dx, y0 + ratio * dy])
+
+
+def path_pushes_box(path: np.ndarray, box_vertices: np.ndarray) -> bool:
+    """True if the path's polyline comes within half a box size of any box (the shortest path pushes)."""
+    if len(box_vertices) == 0:
+        return False
+    line = shapely.LineString(np.asarray(path, dtype=float))
+    boxes = shapely.buffer(shapely.polygons(np.asarray(box_vertices, dtype=float)), BOX_SIZE / 2)
+    return bool(np.any(shapely.intersects(line, boxes)))

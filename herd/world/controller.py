@@ -1,0 +1,193 @@
+"""Rotate-then-translate path follower (reference §6.2), compiled so the per-physics-step cost is tiny.
+
+The follower is a small state machine over a float64 state vector. `command` gives the robot velocity
+for one physics step, `finish` scores the step once the robot has moved (by pymunk, or by
+`advance_free`, which integrates the kinematic robot itself while it provably touches nothing).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from herd.world.config import ControllerConfig
+
+# State vector slots.
+K, DONE_TURNING, HD_PREV, FIRST, DIST, ODO, STATUS, STEPS, NEW_DONE, NEW_HD, HIT_ANY = range(11)
+STATE_SIZE = 11
+# Status codes.
+RUNNING, FINISHED, COLLISION_STOP, STEP_LIMIT = 0, 1, 2, 3
+REFERENCE_DT = 0.002
+STATIC_MARGIN = 0.03  # static rounding radius 0.02 + 1 cm of slack in the free-motion test (m)
+
+
+def controller_params(cfg: ControllerConfig, dt: float, robot_bound: float, box_bound: float) -> np.ndarray:
+    """Pack the follower constants; thresholds defined per reference physics step scale with dt."""
+    scale = dt / REFERENCE_DT
+    return np.array(
+        [
+            dt,
+            math.radians(cfg.turn_step_deg),
+            cfg.waypoint_moving_threshold,
+            math.radians(cfg.waypoint_turning_threshold_deg),
+            0.001 * scale,  # collision stop: moved less than this in one physics step
+            cfg.speed_gain * cfg.target_speed,
+            cfg.turn_gain,
+            cfg.control_dt,
+            1.0 if cfg.wrap_heading_test else 0.0,
+            max(1, round(cfg.step_limit / scale)),
+            robot_bound,
+            box_bound,
+        ]
+    )
+
+
+def new_state() -> np.ndarray:
+    st = np.zeros(STATE_SIZE)
+    st[K] = 1.0
+    st[HD_PREV] = np.inf
+    st[FIRST] = 1.0
+    return st
+
+
+def path_headings(path: np.ndarray) -> np.ndarray:
+    """Heading of the segment arriving at each waypoint (h0 undefined, reference §6.1 step 6)."""
+    d = np.diff(path, axis=0)
+    return np.concatenate([[np.nan], np.arctan2(d[:, 1], d[:, 0])])
+
+
+def fix_last_segment(path: np.ndarray, headings: np.ndarray, robot_radius: float) -> None:
+    """Reference §6.1 step 7: a final segment shorter than the robot radius folds w[-2] onto w[-1]."""
+    if len(path) > 2 and np.hypot(*(path[-1] - path[-2])) - robot_radius < 0:
+        path[-2] = path[-1]
+        d = path[-2] - path[-3]
+        headings[-2] = math.atan2(d[1], d[0])
+
+
+@njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def command(path, heads, st, x, y, th, p):
+    """Velocity for one physics step; the turning flags it implies go to NEW_DONE / NEW_HD."""
+    k = int(st[K])
+    hd = _wrap(th - heads[k])
+    done = st[DONE_TURNING] > 0
+    turning = (not done) and abs(hd) > p[1] and abs(hd - st[HD_PREV]) > 0.001
+    if not turning:
+        done = True
+    tx, ty = path[k, 0], path[k, 1]
+    if st[FIRST] > 0:  # the per-segment controller starts from the nearer of its two points
+        ax, ay = path[k - 1, 0], path[k - 1, 1]
+        if (ax - x) ** 2 + (ay - y) ** 2 < (tx - x) ** 2 + (ty - y) ** 2:
+            tx, ty = ax, ay
+    omega = _wrap(math.atan2(ty - y, tx - x) - th) / p[7]
+    speed = 0.0 if turning else p[5]
+    st[NEW_DONE] = 1.0 if done else 0.0
+    st[NEW_HD] = hd
+    return speed * math.cos(th), speed * math.sin(th), p[6] * omega
+
+
+@njit(cache=True)
+def finish(path, heads, st, x0, y0, x1, y1, th1, hit, p):
+    """Commit one physics step: odometry, collision stop, waypoint arrival, step limit."""
+    st[DONE_TURNING] = st[NEW_DONE]
+    st[HD_PREV] = st[NEW_HD]
+    st[STEPS] += 1
+    moved = math.hypot(x1 - x0, y1 - y0)
+    st[ODO] += moved
+    k = int(st[K])
+    px, py = path[k - 1, 0], path[k - 1, 1]
+    if moved < p[4] and st[DONE_TURNING] > 0 and hit:
+        st[DIST] += math.hypot(px - x1, py - y1)
+        st[STATUS] = COLLISION_STOP
+        return COLLISION_STOP
+    dh = th1 - heads[k]
+    if p[8] > 0:
+        dh = _wrap(dh)
+    if math.hypot(path[k, 0] - x1, path[k, 1] - y1) < p[2] and abs(dh) < p[3]:
+        st[DIST] += math.hypot(px - x1, py - y1)
+        if k + 1 >= path.shape[0]:
+            st[STATUS] = FINISHED
+            return FINISHED
+        st[K] = k + 1
+        st[DONE_TURNING] = 0.0
+        st[HD_PREV] = np.inf
+        st[FIRST] = 1.0
+    else:
+        st[FIRST] = 0.0
+    if st[STEPS] >= p[9]:
+        st[STATUS] = STEP_LIMIT
+        return STEP_LIMIT
+    return RUNNING
+
+
+def pack_polygons(polygons: list[np.ndarray]) -> np.ndarray:
+    """Static polygons as one (M, 4, 2) array; triangles repeat their last vertex."""
+    out = np.zeros((len(polygons), 4, 2))
+    for m, poly in enumerate(polygons):
+        poly = np.asarray(poly, dtype=float)
+        out[m, : len(poly)] = poly
+        out[m, len(poly) :] = poly[-1]
+    return out
+
+
+@njit(cache=True)
+def static_distance(x, y, polys):
+    """Distance from a point to the nearest convex static polygon (0 inside one)."""
+    best = np.inf
+    for m in range(polys.shape[0]):
+        inside = True
+        sign = 0.0
+        for e in range(4):
+            ax, ay = polys[m, e, 0], polys[m, e, 1]
+            bx, by = polys[m, (e + 1) % 4, 0], polys[m, (e + 1) % 4, 1]
+            ex, ey = bx - ax, by - ay
+            length2 = ex * ex + ey * ey
+            if length2 == 0.0:
+                continue
+            cross = ex * (y - ay) - ey * (x - ax)
+            if sign == 0.0:
+                sign = 1.0 if cross > 0 else -1.0
+            elif cross * sign < 0:
+                inside = False
+            t = min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / length2))
+            d = math.hypot(ax + t * ex - x, ay + t * ey - y)
+            if d < best:
+                best = d
+        if inside:
+            return 0.0
+    return best
+
+
+@njit(cache=True)
+def advance_free(path, heads, st, pose, box_xy, statics, p):
+    """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
+
+    Exact for the reference physics: boxes are quasi-static (damping 0), so a step in which the robot's
+    swept disc stays clear of every box and static obstacle changes nothing but the robot pose.
+    Returns the number of steps taken; stops at the first step that needs pymunk or ends the path.
+    """
+    dt = p[0]
+    n = 0
+    while st[STATUS] == RUNNING:
+        x, y, th = pose[0], pose[1], pose[2]
+        vx, vy, w = command(path, heads, st, x, y, th, p)
+        sweep = (math.hypot(vx, vy) + abs(w) * p[10]) * dt
+        if static_distance(x, y, statics) <= p[10] + sweep + STATIC_MARGIN:
+            return n
+        reach = p[10] + p[11] + sweep + 0.01
+        for b in range(box_xy.shape[0]):
+            if (box_xy[b, 0] - x) ** 2 + (box_xy[b, 1] - y) ** 2 <= reach * reach:
+                return n
+        # the kinematic update pymunk applies: position += velocity * dt, angle += omega * dt
+        pose[0] = x + vx * dt
+        pose[1] = y + vy * dt
+        pose[2] = th + w * dt
+        finish(path, heads, st, x, y, pose[0], pose[1], pose[2], False, p)
+        n += 1
+    return n

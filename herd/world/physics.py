@@ -1,0 +1,172 @@
+"""pymunk 7 scene of the box-delivery task: kinematic robot with bumper, quasi-static boxes (reference §1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from herd.world.config import (
+    BOX_SIZE,
+    ROBOT_BUMPER_POLY,
+    ROBOT_MAIN_POLY,
+    ROBOT_WHEEL_X,
+    ROBOT_WHEEL_Y,
+    PhysicsConfig,
+)
+from herd.world.layout import Layout
+
+# Collision types of the reference; wheels and bumper keep type 0 so they push without flagging collisions.
+ROBOT_TYPE, BOX_TYPE, STATIC_TYPE = 1, 2, 3
+STATIC_CATEGORY = 0b10
+SHAPE_RADIUS = 0.02  # rounding radius of boxes, corner fillets, wheels and bumper
+BOX_HALF = BOX_SIZE / 2
+# Bounding radii (body origin to farthest shape point) for the free-motion test.
+ROBOT_BOUND = max(math.hypot(x, y) for x, y in ROBOT_BUMPER_POLY + ROBOT_MAIN_POLY) + SHAPE_RADIUS
+BOX_BOUND = BOX_HALF * math.sqrt(2) + SHAPE_RADIUS
+
+
+def _wheel_polys() -> list[list[tuple[float, float]]]:
+    x0, x1 = ROBOT_WHEEL_X
+    y0, y1 = ROBOT_WHEEL_Y
+    polys = []
+    for sx in (1, -1):
+        for sy in (1, -1):
+            xs, ys = sorted((sx * x0, sx * x1)), sorted((sy * y0, sy * y1))
+            polys.append([(xs[0], ys[0]), (xs[1], ys[0]), (xs[1], ys[1]), (xs[0], ys[1])])
+    return polys
+
+
+def _push_out_of_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, data: dict) -> None:
+    """Reference `prevent_boundary_intersection`: reflect and halve velocity, move the body out by the depth."""
+    body = arbiter.shapes[0].body
+    points = arbiter.contact_point_set
+    normal = points.normal
+    depth = min((p.distance for p in points.points), default=0.0)
+    v = body.velocity
+    vn = v.dot(normal)
+    body.velocity = (0.5 * (v.x - 2 * vn * normal.x), 0.5 * (v.y - 2 * vn * normal.y))
+    body.position = body.position + normal * depth
+    if arbiter.shapes[0].collision_type == ROBOT_TYPE:
+        data["robot_hit_obstacle"] = depth < 0
+
+
+class PhysicsScene:
+    """One episode's pymunk space; rebuilt at every reset so that episodes never share solver state."""
+
+    def __init__(self, layout: Layout, config: PhysicsConfig) -> None:
+        self.config = config
+        self.space = pymunk.Space()
+        self.space.iterations = config.iterations
+        self.space.gravity = (0.0, 0.0)
+        self.space.damping = 0.0  # velocity fully removed every step: boxes move only while pushed
+        self.contact = {"robot_hit_obstacle": False}
+        for type_a in (ROBOT_TYPE, BOX_TYPE):
+            self.space.on_collision(type_a, STATIC_TYPE, pre_solve=_push_out_of_wall, data=self.contact)
+        self._add_statics(layout)
+        self.robot = self._add_robot(layout.robot_start)
+        self.boxes: list[pymunk.Body] = [self._add_box(c) for c in layout.box_centers]
+        self.box_ids = list(range(len(self.boxes)))  # original index of each remaining box
+
+    def _add_statics(self, layout: Layout) -> None:
+        static = self.space.static_body
+        rounded = {id(p) for p in layout.corners}
+        for poly in layout.static_polygons:
+            radius = SHAPE_RADIUS if id(poly) in rounded else 0.0
+            shape = pymunk.Poly(static, [tuple(v) for v in np.asarray(poly, dtype=float)], radius=radius)
+            shape.elasticity, shape.friction = 0.01, 1.0
+            shape.collision_type = STATIC_TYPE
+            shape.filter = pymunk.ShapeFilter(categories=STATIC_CATEGORY)
+            self.space.add(shape)
+
+    def _add_robot(self, start: np.ndarray) -> pymunk.Body:
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        body.position = (float(start[0]), float(start[1]))
+        body.angle = float(start[2])
+        main = pymunk.Poly(body, ROBOT_MAIN_POLY)
+        main.mass, main.elasticity, main.friction = 10.0, 0.01, 1.0
+        main.collision_type = ROBOT_TYPE
+        shapes = [main]
+        for verts in [list(ROBOT_BUMPER_POLY), *_wheel_polys()]:
+            part = pymunk.Poly(body, verts, radius=SHAPE_RADIUS)
+            part.mass, part.elasticity = 1.0, 0.01  # friction stays pymunk's default 0, as in the reference
+            shapes.append(part)
+        self.robot_main = main
+        self.space.add(body, *shapes)
+        return body
+
+    def _add_box(self, center: np.ndarray) -> pymunk.Body:
+        body = pymunk.Body()
+        shape = pymunk.Poly.create_box(body, (BOX_SIZE, BOX_SIZE), radius=SHAPE_RADIUS)
+        shape.density, shape.elasticity, shape.friction = 0.001, 0.01, 1.0
+        shape.collision_type = BOX_TYPE
+        body.position = (float(center[0]), float(center[1]))  # axis-aligned: the drawn heading is unused
+        self.space.add(body, shape)
+        return body
+
+    # --- state access -------------------------------------------------------------------------
+    @property
+    def robot_pose(self) -> np.ndarray:
+        p = self.robot.position
+        return np.array([p.x, p.y, self.robot.angle])
+
+    def box_centers(self) -> np.ndarray:
+        """(n, 2) centres of the remaining boxes."""
+        return np.array([tuple(b.position) for b in self.boxes], dtype=float).reshape(-1, 2)
+
+    def box_poses(self) -> np.ndarray:
+        """(n, 3) x, y, angle of the remaining boxes."""
+        return np.array([(*b.position, b.angle) for b in self.boxes], dtype=float).reshape(-1, 3)
+
+    def box_vertices(self) -> np.ndarray:
+        """(n, 4, 2) world vertices of the remaining boxes (the polygon without its rounding radius)."""
+        poses = self.box_poses()
+        local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float) * BOX_HALF
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        rot = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (n, 2, 2)
+        return np.einsum("nij,kj->nki", rot, local) + poses[:, None, :2]
+
+    def robot_main_vertices(self) -> np.ndarray:
+        """(4, 2) world vertices of the robot's main poly, in pymunk order."""
+        body = self.robot
+        return np.array([tuple(body.local_to_world(v)) for v in self.robot_main.get_vertices()])
+
+    # --- actions on the scene -----------------------------------------------------------------
+    def set_robot_velocity(self, vx: float, vy: float, omega: float) -> None:
+        self.robot.velocity = (vx, vy)
+        self.robot.angular_velocity = omega
+
+    def set_robot_pose(self, x: float, y: float, angle: float) -> None:
+        """Place the kinematic robot (after a stretch integrated outside pymunk)."""
+        self.robot.position = (x, y)
+        self.robot.angle = angle
+
+    def step(self, n: int = 1) -> None:
+        dt = self.config.dt
+        for _ in range(n):
+            self.space.step(dt)
+
+    def box_in_static(self, index: int) -> bool:
+        """True if a vertex of box `index` lies inside a wall, column, divider or corner."""
+        body = self.boxes[index]
+        shape = next(iter(body.shapes))
+        mask = pymunk.ShapeFilter(mask=STATIC_CATEGORY)
+        for v in shape.get_vertices():
+            hit = self.space.point_query_nearest(body.local_to_world(v), 0.0, mask)
+            if hit is not None and hit.distance <= 0.0:
+                return True
+        return False
+
+    def teleport_box(self, index: int, xy: np.ndarray) -> None:
+        body = self.boxes[index]
+        body.position = (float(xy[0]), float(xy[1]))
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        self.space.reindex_shapes_for_body(body)
+
+    def remove_box(self, index: int) -> int:
+        """Remove the box at list position `index`; returns its original id."""
+        body = self.boxes.pop(index)
+        self.space.remove(body, *body.shapes)
+        return self.box_ids.pop(index)

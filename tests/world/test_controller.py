@@ -1,0 +1,84 @@
+import math
+
+import numpy as np
+
+from herd.world import controller as ctl
+from herd.world.config import ControllerConfig
+
+NO_STATICS = np.zeros((0, 4, 2))
+
+
+def _drive(path, pose, dt=0.002):
+    """Follow `path` with the compiled free-motion integrator in an empty world."""
+    path = np.asarray(path, dtype=float)
+    heads = ctl.path_headings(path)
+    p = ctl.controller_params(ControllerConfig(), dt, 0.63, 0.33)
+    st = ctl.new_state()
+    pose = np.asarray(pose, dtype=float).copy()
+    ctl.advance_free(path, heads, st, pose, np.zeros((0, 2)), NO_STATICS, p)
+    return st, pose
+
+
+def test_headings_and_last_segment_fix():
+    path = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.3]])
+    heads = ctl.path_headings(path)
+    assert math.isnan(heads[0]) and heads[1] == 0.0 and heads[2] == math.pi / 2
+    ctl.fix_last_segment(path, heads, 0.659)
+    assert np.allclose(path[1], path[2]) and heads[1] == math.atan2(0.3, 2.0)
+
+
+def test_rotate_then_translate_reaches_waypoint_within_threshold():
+    st, pose = _drive([[0, 0], [3, 0]], [0, 0, math.pi / 2])  # goal 90 degrees to the right
+    assert st[ctl.STATUS] == ctl.FINISHED
+    assert np.hypot(pose[0] - 3, pose[1]) < 0.6  # arrival radius of the reference
+    assert abs(pose[2]) < math.radians(10)
+    # chord distance: planned previous waypoint to the actual robot position at arrival
+    assert st[ctl.DIST] == np.hypot(pose[0], pose[1])
+    assert st[ctl.ODO] >= st[ctl.DIST] - 1e-9
+
+
+def test_speed_is_0_6_m_per_s():
+    st, pose = _drive([[0, 0], [3, 0]], [0, 0, 0])
+    # straight ahead: 2.4 m at 0.6 m/s = 4 s = 2000 steps of 2 ms
+    assert abs(st[ctl.STEPS] - 2000) <= 2
+
+
+def test_step_limit_bounds_the_loop():
+    # an unreachable heading condition: waypoints on top of each other with a perpendicular heading
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    heads = ctl.path_headings(path)
+    heads[2] = math.pi / 2 + 0.2
+    p = ctl.controller_params(ControllerConfig(step_limit=3000), 0.002, 0.63, 0.33)
+    st = ctl.new_state()
+    ctl.advance_free(path, heads, st, np.array([0.0, 0.0, 0.0]), np.zeros((0, 2)), NO_STATICS, p)
+    assert st[ctl.STATUS] in (ctl.STEP_LIMIT, ctl.FINISHED)
+    assert st[ctl.STEPS] <= 3000
+
+
+def test_free_motion_stops_before_a_box():
+    path = np.array([[0.0, 0.0], [4.0, 0.0]])
+    p = ctl.controller_params(ControllerConfig(), 0.002, 0.63, 0.33)
+    st = ctl.new_state()
+    pose = np.array([0.0, 0.0, 0.0])
+    n = ctl.advance_free(path, ctl.path_headings(path), st, pose, np.array([[2.0, 0.0]]), NO_STATICS, p)
+    assert n > 0 and st[ctl.STATUS] == ctl.RUNNING
+    assert 2.0 - pose[0] > 0.63 + 0.33  # halted while still clear of the box
+
+
+def test_static_distance_to_convex_polygons():
+    square = np.array([[[0, 0], [1, 0], [1, 1], [0, 1]]], dtype=float)
+    triangle = ctl.pack_polygons([np.array([[3, 0], [4, 0], [3, 1]])])
+    assert ctl.static_distance(0.5, 0.5, square) == 0.0
+    assert ctl.static_distance(2.0, 0.5, square) == 1.0
+    assert np.isclose(ctl.static_distance(2.0, 2.0, square), np.sqrt(2))
+    assert ctl.static_distance(3.2, 0.2, triangle) == 0.0
+    assert np.isclose(ctl.static_distance(4.0, 1.0, triangle), np.sqrt(0.5))
+
+
+def test_free_motion_stops_before_a_wall():
+    path = np.array([[0.0, 0.0], [4.0, 0.0]])
+    wall = np.array([[[3.0, -5], [10, -5], [10, 5], [3.0, 5]]])
+    p = ctl.controller_params(ControllerConfig(), 0.002, 0.63, 0.33)
+    st, pose = ctl.new_state(), np.array([0.0, 0.0, 0.0])
+    ctl.advance_free(path, ctl.path_headings(path), st, pose, np.zeros((0, 2)), wall, p)
+    assert st[ctl.STATUS] == ctl.RUNNING and 3.0 - pose[0] > 0.63
