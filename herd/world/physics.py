@@ -38,18 +38,25 @@ def _wheel_polys() -> list[list[tuple[float, float]]]:
     return polys
 
 
-def _push_out_of_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, data: dict) -> None:
+def _push_out(body: pymunk.Body, arbiter: pymunk.Arbiter) -> float:
     """Reference `prevent_boundary_intersection`: reflect and halve velocity, move the body out by the depth."""
-    body = arbiter.shapes[0].body
     points = arbiter.contact_point_set
     normal = points.normal
-    depth = min((p.distance for p in points.points), default=0.0)
+    depth = points.points[0].distance if points.points else 0.0
     v = body.velocity
-    vn = v.dot(normal)
+    vn = v.x * normal.x + v.y * normal.y
     body.velocity = (0.5 * (v.x - 2 * vn * normal.x), 0.5 * (v.y - 2 * vn * normal.y))
-    body.position = body.position + normal * depth
-    if arbiter.shapes[0].collision_type == ROBOT_TYPE:
-        data["robot_hit_obstacle"] = depth < 0
+    p = body.position
+    body.position = (p.x + normal.x * depth, p.y + normal.y * depth)
+    return depth
+
+
+def _robot_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, scene: PhysicsScene) -> None:
+    scene.robot_hit_obstacle = _push_out(scene.robot, arbiter) < 0  # last call wins, as in the reference
+
+
+def _box_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, scene: PhysicsScene) -> None:
+    _push_out(arbiter.shapes[0].body, arbiter)
 
 
 class PhysicsScene:
@@ -61,9 +68,9 @@ class PhysicsScene:
         self.space.iterations = config.iterations
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 0.0  # velocity fully removed every step: boxes move only while pushed
-        self.contact = {"robot_hit_obstacle": False}
-        for type_a in (ROBOT_TYPE, BOX_TYPE):
-            self.space.on_collision(type_a, STATIC_TYPE, pre_solve=_push_out_of_wall, data=self.contact)
+        self.robot_hit_obstacle = False
+        self.space.on_collision(ROBOT_TYPE, STATIC_TYPE, pre_solve=_robot_wall, data=self)
+        self.space.on_collision(BOX_TYPE, STATIC_TYPE, pre_solve=_box_wall, data=self)
         self._add_statics(layout)
         self.robot = self._add_robot(layout.robot_start)
         self.boxes: list[pymunk.Body] = [self._add_box(c) for c in layout.box_centers]

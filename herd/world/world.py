@@ -189,39 +189,46 @@ class BoxDeliveryWorld:
         """Drive along the path: compiled free motion where nothing is near, pymunk where contact is possible."""
         scene, p = self.scene, self._params
         st = ctl.new_state()
-        pose = scene.robot_pose
-        box_xy = scene.box_centers()
-        statics = self._statics
+        x, y, th = scene.robot_pose
+        pose = np.array([x, y, th])
         skip = self.config.physics.skip_free_motion
-        scene.contact["robot_hit_obstacle"] = False
+        scene.robot_hit_obstacle = False
         hit_any = False
         steps = contact = 0
-        body, dt, space = scene.robot, self.config.physics.dt, scene.space
+        chunk = RECHECK_EVERY
+        body, dt, space, command, finish = (
+            scene.robot,
+            self.config.physics.dt,
+            scene.space,
+            ctl.command,
+            ctl.finish,
+        )
         while st[ctl.STATUS] == ctl.RUNNING:
             if skip:
-                n = ctl.advance_free(path, heads, st, pose, box_xy, statics, p)
+                pose[:] = x, y, th
+                n = ctl.advance_free(path, heads, st, pose, scene.box_centers(), self._statics, p)
+                # back off the (costly) re-test while contact persists
+                chunk = RECHECK_EVERY if n else min(8 * RECHECK_EVERY, 2 * chunk)
                 if n:
                     steps += n
-                    scene.set_robot_pose(pose[0], pose[1], pose[2])
+                    x, y, th = pose
+                    scene.set_robot_pose(x, y, th)
                 if st[ctl.STATUS] != ctl.RUNNING:
                     break
-            for _ in range(RECHECK_EVERY if skip else 1 << 30):
-                x0, y0, th0 = pose
-                vx, vy, w = ctl.command(path, heads, st, x0, y0, th0, p)
+            for _ in range(chunk if skip else int(p[9])):
+                vx, vy, w = command(path, heads, st, x, y, th, p)
                 body.velocity = (vx, vy)
                 body.angular_velocity = w
                 space.step(dt)
                 q = body.position
-                pose = np.array([q.x, q.y, body.angle])
-                hit = scene.contact["robot_hit_obstacle"]
+                x0, y0, x, y, th = x, y, q.x, q.y, body.angle
+                hit = scene.robot_hit_obstacle
                 hit_any |= hit
-                steps += 1
                 contact += 1
-                if ctl.finish(path, heads, st, x0, y0, q.x, q.y, pose[2], hit, p) != ctl.RUNNING:
+                if finish(path, heads, st, x0, y0, x, y, th, hit, p) != ctl.RUNNING:
                     break
-            box_xy = scene.box_centers()
         scene.set_robot_velocity(0.0, 0.0, 0.0)
-        return st, steps, contact, hit_any
+        return st, steps + contact, contact, hit_any
 
     def _settle(self) -> None:
         """Step until everything is still, moving boxes stuck in static obstacles to free space."""
