@@ -3,7 +3,8 @@
     python -m herd.bench.fidelity --layout small_empty --episodes 30 --steps 40 --dt 0.002 0.01 --json
 
 For each dt: boxes delivered and robot distance per episode, box displacement per push step, with their
-standard errors, so a larger default dt can be justified (or not) by measurement.
+standard errors, so a larger default dt can be justified (or not) by measurement. The fixed policy is
+the scripted greedy pusher or seeded uniform random spatial actions (the reference benchmark protocol).
 """
 
 from __future__ import annotations
@@ -15,21 +16,23 @@ import time
 import numpy as np
 
 from herd.policies.greedy_pusher import GreedyPusher
+from herd.world.config import NUM_ACTIONS
 from herd.world.world import BoxDeliveryWorld
 
 
-def run(layout: str, dt: float, episodes: int, steps: int, iterations: int) -> dict:
-    policy = GreedyPusher()
+def run(layout: str, dt: float, episodes: int, steps: int, iterations: int, policy_name: str = "greedy") -> dict:
+    greedy = GreedyPusher()
     boxes, distance, pushes = [], [], []
     start = time.perf_counter()
     for episode in range(episodes):
         world = BoxDeliveryWorld({"layout": layout, "physics": {"dt": dt, "iterations": iterations}})
         world.reset(seed=episode)
+        actions = np.random.default_rng(episode).integers(0, NUM_ACTIONS, size=steps)
         delivered = driven = 0.0
-        for _ in range(steps):
+        for t in range(steps):
             before = world.scene.box_poses()[:, :2]
             ids = list(world.scene.box_ids)
-            r = world.step(path=policy(world))
+            r = world.step(path=greedy(world)) if policy_name == "greedy" else world.step(int(actions[t]))
             after = dict(zip(world.scene.box_ids, world.scene.box_poses()[:, :2], strict=True))
             moved = [np.linalg.norm(after[i] - b) for i, b in zip(ids, before, strict=True) if i in after]
             moved = max(moved, default=0.0)
@@ -45,12 +48,11 @@ def run(layout: str, dt: float, episodes: int, steps: int, iterations: int) -> d
 
     def stat(values: list[float]) -> tuple[float, float]:
         v = np.asarray(values, dtype=float)
-        return round(float(v.mean()), 4), round(
-            float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0, 4
-        )
+        return round(float(v.mean()), 4), round(float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0, 4)
 
     return {
         "layout": layout,
+        "policy": policy_name,
         "dt": dt,
         "iterations": iterations,
         "episodes": episodes,
@@ -64,21 +66,20 @@ def run(layout: str, dt: float, episodes: int, steps: int, iterations: int) -> d
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--layout", action="append", help="repeatable; default small_empty")
     parser.add_argument("--dt", type=float, nargs="+", default=[0.002, 0.01])
     parser.add_argument("--iterations", type=int, default=10, help="pymunk solver iterations")
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--steps", type=int, default=40, help="decision steps per episode at most")
+    parser.add_argument("--policy", default="greedy", choices=["greedy", "random"], help="the fixed policy")
     parser.add_argument("--json", action="store_true", help="one JSON line per (layout, dt)")
     args = parser.parse_args()
     if args.episodes < 1 or args.steps < 1:
         parser.error("--episodes and --steps must be positive")
     for layout in args.layout or ["small_empty"]:
         for dt in args.dt:
-            row = run(layout, dt, args.episodes, args.steps, args.iterations)
+            row = run(layout, dt, args.episodes, args.steps, args.iterations, args.policy)
             if args.json:
                 print(json.dumps(row), flush=True)
             else:

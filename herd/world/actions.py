@@ -15,9 +15,7 @@ def check_action(action: int) -> int:
     try:
         a = int(action)
     except (TypeError, ValueError):
-        raise ValueError(
-            f"action must be an integer pixel index in 0..{NUM_ACTIONS - 1}, got {action!r}"
-        ) from None
+        raise ValueError(f"action must be an integer pixel index in 0..{NUM_ACTIONS - 1}, got {action!r}") from None
     if a != action or not 0 <= a < NUM_ACTIONS:
         raise ValueError(f"action must be an integer pixel index in 0..{NUM_ACTIONS - 1}, got {action!r}")
     return a

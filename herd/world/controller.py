@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from herd.world.clearance import robot_box_gap, static_distance
 from herd.world.config import ControllerConfig
 
 # State vector slots.
@@ -21,6 +22,7 @@ STATE_SIZE = 11
 RUNNING, FINISHED, COLLISION_STOP, STEP_LIMIT = 0, 1, 2, 3
 REFERENCE_DT = 0.002
 STATIC_MARGIN = 0.03  # static rounding radius 0.02 + 1 cm of slack in the free-motion test (m)
+CONTACT_MARGIN = 0.05  # both rounding radii (0.02 each) + 1 cm of slack between robot and box (m)
 
 
 def controller_params(cfg: ControllerConfig, dt: float, robot_bound: float, box_bound: float) -> np.ndarray:
@@ -126,51 +128,14 @@ def finish(path, heads, st, x0, y0, x1, y1, th1, hit, p):
     return RUNNING
 
 
-def pack_polygons(polygons: list[np.ndarray]) -> np.ndarray:
-    """Static polygons as one (M, 4, 2) array; triangles repeat their last vertex."""
-    out = np.zeros((len(polygons), 4, 2))
-    for m, poly in enumerate(polygons):
-        poly = np.asarray(poly, dtype=float)
-        out[m, : len(poly)] = poly
-        out[m, len(poly) :] = poly[-1]
-    return out
-
-
 @njit(cache=True)
-def static_distance(x, y, polys):
-    """Distance from a point to the nearest convex static polygon (0 inside one)."""
-    best = np.inf
-    for m in range(polys.shape[0]):
-        inside = True
-        sign = 0.0
-        for e in range(4):
-            ax, ay = polys[m, e, 0], polys[m, e, 1]
-            bx, by = polys[m, (e + 1) % 4, 0], polys[m, (e + 1) % 4, 1]
-            ex, ey = bx - ax, by - ay
-            length2 = ex * ex + ey * ey
-            if length2 == 0.0:
-                continue
-            cross = ex * (y - ay) - ey * (x - ax)
-            if sign == 0.0:
-                sign = 1.0 if cross > 0 else -1.0
-            elif cross * sign < 0:
-                inside = False
-            t = min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / length2))
-            d = math.hypot(ax + t * ex - x, ay + t * ey - y)
-            if d < best:
-                best = d
-        if inside:
-            return 0.0
-    return best
-
-
-@njit(cache=True)
-def advance_free(path, heads, st, pose, box_xy, statics, p):
+def advance_free(path, heads, st, pose, boxes, statics, p):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 
     Exact for the reference physics: boxes are quasi-static (damping 0), so a step in which the robot's
     swept disc stays clear of every box and static obstacle changes nothing but the robot pose.
-    Returns the number of steps taken; stops at the first step that needs pymunk or ends the path.
+    `boxes` is (n, 3) x, y, angle. Returns the number of steps taken; stops at the first step that needs
+    pymunk or ends the path.
     """
     dt = p[0]
     n = 0
@@ -180,10 +145,12 @@ def advance_free(path, heads, st, pose, box_xy, statics, p):
         sweep = (math.hypot(vx, vy) + abs(w) * p[10]) * dt
         if static_distance(x, y, statics) <= p[10] + sweep + STATIC_MARGIN:
             return n
-        reach = p[10] + p[11] + sweep + 0.01
-        for b in range(box_xy.shape[0]):
-            if (box_xy[b, 0] - x) ** 2 + (box_xy[b, 1] - y) ** 2 <= reach * reach:
-                return n
+        reach = p[10] + p[11] + sweep + CONTACT_MARGIN
+        for b in range(boxes.shape[0]):
+            if (boxes[b, 0] - x) ** 2 + (boxes[b, 1] - y) ** 2 <= reach * reach:
+                # inside the bounding discs: decide on the exact robot hull and box square
+                if robot_box_gap(x, y, th, boxes[b, 0], boxes[b, 1], boxes[b, 2]) <= sweep + CONTACT_MARGIN:
+                    return n
         # the kinematic update pymunk applies: position += velocity * dt, angle += omega * dt
         pose[0] = x + vx * dt
         pose[1] = y + vy * dt

@@ -47,9 +47,7 @@ BOX_MAX_ATTEMPTS = 1_000_000  # the reference has no limit; this only turns a ha
 
 _S, _C = math.sin(math.radians(22.5)), math.cos(math.radians(22.5))
 # Chamfered 1 m corner fillet in its local frame, corner at the origin, fanned from (0,0) into 3 triangles.
-FILLET_LOCAL = np.array(
-    [(0.0, 0.0), (0.0, -1.0), (0.5 * _S, -1 + 0.5 * _C), (1 - 0.5 * _C, -0.5 * _S), (1.0, 0.0)]
-)
+FILLET_LOCAL = np.array([(0.0, 0.0), (0.0, -1.0), (0.5 * _S, -1 + 0.5 * _C), (1 - 0.5 * _C, -0.5 * _S), (1.0, 0.0)])
 _FILLET_TRIANGLES = np.stack([FILLET_LOCAL[[0, 1, 2]], FILLET_LOCAL[[0, 2, 3]], FILLET_LOCAL[[0, 3, 4]]])
 
 

@@ -105,9 +105,7 @@ class ObservationBuilder:
         if receptacle.shape == shape:
             rec_mask = receptacle.astype(bool)
         elif receptacle.ndim == 2 and receptacle.shape[1] == 2 and len(receptacle) >= 3:
-            rec_mask = (
-                rasterize_polygons(geom, [receptacle.astype(np.float64)], np.zeros(shape, np.uint8)) > 0
-            )
+            rec_mask = rasterize_polygons(geom, [receptacle.astype(np.float64)], np.zeros(shape, np.uint8)) > 0
         else:
             raise ValueError(f"receptacle must be a (k, 2) polygon or a {shape} mask, got {receptacle.shape}")
         self.geom = geom

@@ -235,9 +235,7 @@ class Planner:
         path[-1] = end_xy
         return path
 
-    def shortest_path(
-        self, src_xy, dst_xy, check_straight: bool, field: DistanceField | None = None
-    ) -> np.ndarray:
+    def shortest_path(self, src_xy, dst_xy, check_straight: bool, field: DistanceField | None = None) -> np.ndarray:
         """World path src -> dst (float64 (N, 2)); `field` may be reused if rooted at the snapped src."""
         src = _xy(src_xy, "src_xy")
         dst = _xy(dst_xy, "dst_xy")

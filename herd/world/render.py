@@ -40,9 +40,7 @@ def render_frame(
 ) -> np.ndarray:
     """uint8 (H, W, 3) RGB picture of the room, y up, with a small margin beyond the walls."""
     if not (room_length > 0 and room_width > 0 and px_per_m > 0):
-        raise ValueError(
-            f"room size and px_per_m must be positive, got {room_length}, {room_width}, {px_per_m}"
-        )
+        raise ValueError(f"room size and px_per_m must be positive, got {room_length}, {room_width}, {px_per_m}")
     height = int(round((room_width + 2 * MARGIN_M) * px_per_m))
     width = int(round((room_length + 2 * MARGIN_M) * px_per_m))
     origin = np.array([room_length / 2 + MARGIN_M, room_width / 2 + MARGIN_M])
@@ -52,9 +50,7 @@ def render_frame(
         uv = (xy * (1.0, -1.0) + origin) * scale
         return np.round(uv).astype(np.int32)
 
-    def fill(
-        poly: np.ndarray, colour: tuple[int, int, int], edge: tuple[int, int, int] | None = None
-    ) -> None:
+    def fill(poly: np.ndarray, colour: tuple[int, int, int], edge: tuple[int, int, int] | None = None) -> None:
         pts = to_img(poly)
         cv2.fillPoly(img, [pts], colour, lineType=cv2.LINE_AA, shift=_SHIFT)
         if edge is not None:
@@ -115,9 +111,7 @@ class VideoWriter:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if self.kind == ".mp4":
                 fourcc = cv2.VideoWriter_fourcc(*"mp4v")
-                self._cv = cv2.VideoWriter(
-                    str(self.path), fourcc, float(self.fps), (frame.shape[1], frame.shape[0])
-                )
+                self._cv = cv2.VideoWriter(str(self.path), fourcc, float(self.fps), (frame.shape[1], frame.shape[0]))
                 if not self._cv.isOpened():
                     raise ValueError(f"cv2 cannot open an mp4v writer for {self.path}")
         elif frame.shape != self._shape:

@@ -33,9 +33,7 @@ def step_terms(
     cfg: RewardConfig,
 ) -> dict[str, float]:
     """All terms of one step; `turn` is the wrapped heading change (rad) and their sum is the reward."""
-    non_moving = robot_distance < cfg.non_movement_dist and abs(turn) < math.radians(
-        cfg.non_movement_turn_deg
-    )
+    non_moving = robot_distance < cfg.non_movement_dist and abs(turn) < math.radians(cfg.non_movement_turn_deg)
     step_distance = 0.0
     if cfg.step_distance_penalty:
         step_distance = -(cfg.progress_scale / cfg.step_distance_beta) * robot_distance

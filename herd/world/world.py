@@ -9,6 +9,7 @@ import numpy as np
 
 from herd.world import controller as ctl
 from herd.world.actions import action_to_goal, check_action, path_pushes_box
+from herd.world.clearance import pack_polygons
 from herd.world.config import ROBOT_RADIUS, WorldConfig
 from herd.world.grid import MapGeometry, configuration_spaces, static_obstacle_map
 from herd.world.layout import Layout, resolve_layout_name, sample_layout
@@ -19,7 +20,12 @@ from herd.world.render import render_frame
 from herd.world.rewards import step_terms
 
 SETTLE_MOTION = 0.005  # m per physics step under which everything counts as still (reference)
-RECHECK_EVERY = 8  # physics steps between tests for leaving contact and going back to free motion
+RECHECK_EVERY = 8
+STOP_REASONS = {
+    ctl.FINISHED: "finished",
+    ctl.COLLISION_STOP: "collision",
+    ctl.STEP_LIMIT: "step_limit",
+}  # physics steps between tests for leaving contact and going back to free motion
 
 
 @dataclass
@@ -40,6 +46,7 @@ class StepResult:
     path: np.ndarray
     physics_steps: int = 0
     contact_steps: int = 0
+    stop_reason: str = "finished"  # how path following ended: finished | collision | step_limit
 
 
 def check_path(path: np.ndarray) -> np.ndarray:
@@ -83,10 +90,8 @@ class BoxDeliveryWorld:
         self.scene.step(
             max(1, round(self.config.physics.reset_settle_steps * ctl.REFERENCE_DT / self.config.physics.dt))
         )
-        self._params = ctl.controller_params(
-            self.config.controller, self.config.physics.dt, ROBOT_BOUND, BOX_BOUND
-        )
-        self._statics = ctl.pack_polygons(layout.static_polygons)
+        self._params = ctl.controller_params(self.config.controller, self.config.physics.dt, ROBOT_BOUND, BOX_BOUND)
+        self._statics = pack_polygons(layout.static_polygons)
         self._rec_lo, self._rec_hi = layout.receptacle.min(axis=0), layout.receptacle.max(axis=0)
         self.observer = ObservationBuilder(
             self.geom, self.static_map, layout.receptacle, self.planner.receptacle_field.dist
@@ -148,6 +153,7 @@ class BoxDeliveryWorld:
             path=path,
             physics_steps=physics_steps,
             contact_steps=contact_steps,
+            stop_reason=STOP_REASONS[int(st[ctl.STATUS])],
         )
 
     # --- planning helpers (also used by the hierarchical policy) ------------------------------
@@ -171,9 +177,7 @@ class BoxDeliveryWorld:
 
     def render(self, path: np.ndarray | None = None) -> np.ndarray:
         layout, body = self.layout, self.scene.robot
-        robot_polys = [
-            np.array([tuple(body.local_to_world(v)) for v in shape.get_vertices()]) for shape in body.shapes
-        ]
+        robot_polys = [np.array([tuple(body.local_to_world(v)) for v in shape.get_vertices()]) for shape in body.shapes]
         return render_frame(
             layout.room_length,
             layout.room_width,
@@ -206,7 +210,7 @@ class BoxDeliveryWorld:
         while st[ctl.STATUS] == ctl.RUNNING:
             if skip:
                 pose[:] = x, y, th
-                n = ctl.advance_free(path, heads, st, pose, scene.box_centers(), self._statics, p)
+                n = ctl.advance_free(path, heads, st, pose, scene.box_poses(), self._statics, p)
                 # back off the (costly) re-test while contact persists
                 chunk = RECHECK_EVERY if n else min(8 * RECHECK_EVERY, 2 * chunk)
                 if n:
@@ -276,7 +280,5 @@ class BoxDeliveryWorld:
                 layout.receptacle_center,
                 layout.receptacle,
             ),
-            "robot_pose": np.array(
-                [pose[0], pose[1], (pose[2] + math.pi) % (2 * math.pi) - math.pi], dtype=np.float32
-            ),
+            "robot_pose": np.array([pose[0], pose[1], (pose[2] + math.pi) % (2 * math.pi) - math.pi], dtype=np.float32),
         }

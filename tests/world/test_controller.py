@@ -15,7 +15,7 @@ def _drive(path, pose, dt=0.002):
     p = ctl.controller_params(ControllerConfig(), dt, 0.63, 0.33)
     st = ctl.new_state()
     pose = np.asarray(pose, dtype=float).copy()
-    ctl.advance_free(path, heads, st, pose, np.zeros((0, 2)), NO_STATICS, p)
+    ctl.advance_free(path, heads, st, pose, np.zeros((0, 3)), NO_STATICS, p)
     return st, pose
 
 
@@ -50,7 +50,7 @@ def test_step_limit_bounds_the_loop():
     heads[2] = math.pi / 2 + 0.2
     p = ctl.controller_params(ControllerConfig(step_limit=3000), 0.002, 0.63, 0.33)
     st = ctl.new_state()
-    ctl.advance_free(path, heads, st, np.array([0.0, 0.0, 0.0]), np.zeros((0, 2)), NO_STATICS, p)
+    ctl.advance_free(path, heads, st, np.array([0.0, 0.0, 0.0]), np.zeros((0, 3)), NO_STATICS, p)
     assert st[ctl.STATUS] in (ctl.STEP_LIMIT, ctl.FINISHED)
     assert st[ctl.STEPS] <= 3000
 
@@ -60,19 +60,10 @@ def test_free_motion_stops_before_a_box():
     p = ctl.controller_params(ControllerConfig(), 0.002, 0.63, 0.33)
     st = ctl.new_state()
     pose = np.array([0.0, 0.0, 0.0])
-    n = ctl.advance_free(path, ctl.path_headings(path), st, pose, np.array([[2.0, 0.0]]), NO_STATICS, p)
+    n = ctl.advance_free(path, ctl.path_headings(path), st, pose, np.array([[2.0, 0.0, 0.0]]), NO_STATICS, p)
     assert n > 0 and st[ctl.STATUS] == ctl.RUNNING
-    assert 2.0 - pose[0] > 0.63 + 0.33  # halted while still clear of the box
-
-
-def test_static_distance_to_convex_polygons():
-    square = np.array([[[0, 0], [1, 0], [1, 1], [0, 1]]], dtype=float)
-    triangle = ctl.pack_polygons([np.array([[3, 0], [4, 0], [3, 1]])])
-    assert ctl.static_distance(0.5, 0.5, square) == 0.0
-    assert ctl.static_distance(2.0, 0.5, square) == 1.0
-    assert np.isclose(ctl.static_distance(2.0, 2.0, square), np.sqrt(2))
-    assert ctl.static_distance(3.2, 0.2, triangle) == 0.0
-    assert np.isclose(ctl.static_distance(4.0, 1.0, triangle), np.sqrt(0.5))
+    # halted while the bumper (x + 0.31, radius 0.02) is still clear of the box face (2 - 0.22 - 0.02)
+    assert 0.0 < (2.0 - 0.24) - (pose[0] + 0.33) < 0.1
 
 
 def test_free_motion_stops_before_a_wall():
@@ -80,5 +71,5 @@ def test_free_motion_stops_before_a_wall():
     wall = np.array([[[3.0, -5], [10, -5], [10, 5], [3.0, 5]]])
     p = ctl.controller_params(ControllerConfig(), 0.002, 0.63, 0.33)
     st, pose = ctl.new_state(), np.array([0.0, 0.0, 0.0])
-    ctl.advance_free(path, ctl.path_headings(path), st, pose, np.zeros((0, 2)), wall, p)
+    ctl.advance_free(path, ctl.path_headings(path), st, pose, np.zeros((0, 3)), wall, p)
     assert st[ctl.STATUS] == ctl.RUNNING and 3.0 - pose[0] > 0.63

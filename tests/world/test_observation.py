@@ -154,9 +154,7 @@ def _literal(geom, obst, receptacle, boxes, pose, robot_field, rec_field):
     return (np.stack(out) * 255).astype(np.uint8)
 
 
-@pytest.mark.parametrize(
-    "layout_name,seed", [("large_columns", 3), ("small_columns", 1), ("large_divider", 2)]
-)
+@pytest.mark.parametrize("layout_name,seed", [("large_columns", 3), ("small_columns", 1), ("large_divider", 2)])
 def test_agreement_with_literal_scipy_path(layout_name, seed):
     lay = sample_layout(layout_name, np.random.RandomState(seed))
     geom = MapGeometry.for_room(lay.room_length, lay.room_width)

@@ -164,9 +164,7 @@ def test_nearest_free_world(walled):
     assert p.cspaces.free[tuple(ij)]
     assert 0.7 < abs(xy[0]) < 1.0 and abs(xy[1]) < 0.1
     free_xy = np.array([-3.0, 3.0])
-    np.testing.assert_array_equal(
-        p.geom.world_to_pixel(p.nearest_free_world(free_xy)), p.geom.world_to_pixel(free_xy)
-    )
+    np.testing.assert_array_equal(p.geom.world_to_pixel(p.nearest_free_world(free_xy)), p.geom.world_to_pixel(free_xy))
     many = p.nearest_free_world(np.array([[0.05, 0.0], [-3.0, 3.0]]))
     assert many.shape == (2, 2)
 
@@ -208,6 +206,4 @@ def test_pipeline_matches_skimage_reference(walled):
     for _ in range(25):
         a, b = free_px[rng.integers(len(free_px), size=2)]
         src, dst = walled.geom.pixel_to_world(np.array([a, b]) + rng.random((2, 2)))
-        np.testing.assert_array_equal(
-            walled.shortest_path(src, dst, False), _reference_pipeline(walled, src, dst)
-        )
+        np.testing.assert_array_equal(walled.shortest_path(src, dst, False), _reference_pipeline(walled, src, dst))

@@ -54,9 +54,7 @@ def test_frame_shape_and_colours(layout):
     path = np.array([(-2.0, -1.0), (0.0, 1.5), (2.0, 0.0)])
     img = _frame(layout, path=path)
     assert img.dtype == np.uint8 and img.shape == (int((W + 1) * PX), int((L + 1) * PX), 3)
-    back_left = np.array([-2.0, -1.0]) + 0.2 * np.array(
-        [-math.cos(0.3) - math.sin(0.3), math.cos(0.3) - math.sin(0.3)]
-    )
+    back_left = np.array([-2.0, -1.0]) + 0.2 * np.array([-math.cos(0.3) - math.sin(0.3), math.cos(0.3) - math.sin(0.3)])
     r, g, b = (int(v) for v in img[_uv(*back_left, L, W)])  # robot body (its centre has the path's dot)
     assert b > 150 and b > r + 80 and b > g + 60
     r, g, b = (int(v) for v in img[_uv(*layout.receptacle_center, L, W)])  # receptacle, top right

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from herd.world import BoxDeliveryWorld, WorldConfig
+from herd.world.clearance import static_distance
 from herd.world.layout import LAYOUT_NAMES
 
 
@@ -158,9 +159,7 @@ def test_fuzz_random_actions_and_paths_keep_the_world_sane(layout):
 
 def _depth_ok(world, b: int, tol: float = 0.03) -> bool:
     """A vertex may touch a static obstacle within a small penetration tolerance."""
-    from herd.world import controller as ctl
-
     verts = world.scene.box_vertices()[b]
     centre = verts.mean(axis=0)
     inner = centre + (verts - centre) * (1 - tol / 0.31)
-    return all(ctl.static_distance(v[0], v[1], world._statics) > 0 for v in inner)
+    return all(static_distance(v[0], v[1], world._statics) > 0 for v in inner)
