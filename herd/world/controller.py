@@ -147,10 +147,10 @@ def advance_free(path, heads, st, pose, boxes, statics, p):
             return n
         reach = p[10] + p[11] + sweep + CONTACT_MARGIN
         for b in range(boxes.shape[0]):
-            if (boxes[b, 0] - x) ** 2 + (boxes[b, 1] - y) ** 2 <= reach * reach:
-                # inside the bounding discs: decide on the exact robot hull and box square
-                if robot_box_gap(x, y, th, boxes[b, 0], boxes[b, 1], boxes[b, 2]) <= sweep + CONTACT_MARGIN:
-                    return n
+            # inside the bounding discs, decide on the exact robot hull and box square
+            near = (boxes[b, 0] - x) ** 2 + (boxes[b, 1] - y) ** 2 <= reach * reach
+            if near and robot_box_gap(x, y, th, boxes[b, 0], boxes[b, 1], boxes[b, 2]) <= sweep + CONTACT_MARGIN:
+                return n
         # the kinematic update pymunk applies: position += velocity * dt, angle += omega * dt
         pose[0] = x + vx * dt
         pose[1] = y + vy * dt

@@ -20,12 +20,8 @@ from herd.world.render import render_frame
 from herd.world.rewards import step_terms
 
 SETTLE_MOTION = 0.005  # m per physics step under which everything counts as still (reference)
-RECHECK_EVERY = 8
-STOP_REASONS = {
-    ctl.FINISHED: "finished",
-    ctl.COLLISION_STOP: "collision",
-    ctl.STEP_LIMIT: "step_limit",
-}  # physics steps between tests for leaving contact and going back to free motion
+RECHECK_EVERY = 8  # physics steps between tests for leaving contact and going back to free motion
+STOP_REASONS = {ctl.FINISHED: "finished", ctl.COLLISION_STOP: "collision", ctl.STEP_LIMIT: "step_limit"}
 
 
 @dataclass
