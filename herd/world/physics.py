@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp  # the C API of pinned pymunk 7.4.0, for the per-step hot loop
 
+from herd.world import controller as ctl
 from herd.world.config import (
     BOX_SIZE,
     ROBOT_BUMPER_POLY,
@@ -153,6 +155,43 @@ class PhysicsScene:
         dt = self.config.dt
         for _ in range(n):
             self.space.step(dt)
+
+    def follow(
+        self,
+        path: np.ndarray,
+        heads: np.ndarray,
+        st: np.ndarray,
+        p: np.ndarray,
+        x: float,
+        y: float,
+        th: float,
+        max_steps: int,
+    ) -> tuple[float, float, float, int, bool]:
+        """Up to `max_steps` physics steps of the path follower through pymunk (contact is possible).
+
+        Calls Chipmunk directly: pymunk's Python wrappers cost more than the physics step itself, and
+        this loop sets no shapes or bodies that the wrappers would need to track.
+        Returns the robot pose, the steps taken and whether the main body hit a static obstacle.
+        """
+        command, finish = ctl.command, ctl.finish
+        body, space, dt = self.robot._body, self.space._space, self.config.dt
+        set_v, set_w, step = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity, _cp.cpSpaceStep
+        get_p, get_a = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
+        hit_any = False
+        n = 0
+        while n < max_steps:
+            vx, vy, w = command(path, heads, st, x, y, th, p)
+            set_v(body, (vx, vy))
+            set_w(body, w)
+            step(space, dt)
+            q = get_p(body)
+            x0, y0, x, y, th = x, y, q.x, q.y, get_a(body)
+            hit = self.robot_hit_obstacle
+            hit_any |= hit
+            n += 1
+            if finish(path, heads, st, x0, y0, x, y, th, hit, p) != ctl.RUNNING:
+                break
+        return x, y, th, n, hit_any
 
     def box_in_static(self, index: int) -> bool:
         """True if a vertex of box `index` lies inside a wall, column, divider or corner."""

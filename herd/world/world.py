@@ -196,13 +196,6 @@ class BoxDeliveryWorld:
         hit_any = False
         steps = contact = 0
         chunk = RECHECK_EVERY
-        body, dt, space, command, finish = (
-            scene.robot,
-            self.config.physics.dt,
-            scene.space,
-            ctl.command,
-            ctl.finish,
-        )
         while st[ctl.STATUS] == ctl.RUNNING:
             if skip:
                 pose[:] = x, y, th
@@ -215,18 +208,9 @@ class BoxDeliveryWorld:
                     scene.set_robot_pose(x, y, th)
                 if st[ctl.STATUS] != ctl.RUNNING:
                     break
-            for _ in range(chunk if skip else int(p[9])):
-                vx, vy, w = command(path, heads, st, x, y, th, p)
-                body.velocity = (vx, vy)
-                body.angular_velocity = w
-                space.step(dt)
-                q = body.position
-                x0, y0, x, y, th = x, y, q.x, q.y, body.angle
-                hit = scene.robot_hit_obstacle
-                hit_any |= hit
-                contact += 1
-                if finish(path, heads, st, x0, y0, x, y, th, hit, p) != ctl.RUNNING:
-                    break
+            x, y, th, n, hit = scene.follow(path, heads, st, p, x, y, th, chunk if skip else int(p[9]))
+            contact += n
+            hit_any |= hit
         scene.set_robot_velocity(0.0, 0.0, 0.0)
         return st, steps + contact, contact, hit_any
 
