@@ -65,15 +65,13 @@ def bench_parallel(
     """ParallelEnv of K workers; `steps` counts env steps over all workers (steps // K batched steps)."""
     import torch
 
-    from herd.envs import make_parallel_env
+    from herd.envs import make_parallel_env, resolve_env_config
 
     env = make_parallel_env(workers, layout, seed=seed, mp_start_method=start_method, **_physics(physics_dt))
     try:
         td = env.reset()
         rounds = max(1, steps // workers)
-        actions = torch.from_numpy(
-            np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=(rounds, workers))
-        )
+        actions = torch.from_numpy(np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=(rounds, workers)))
         ended = 0
         start = time.perf_counter()
         for a in actions:
@@ -81,16 +79,10 @@ def bench_parallel(
             out, td = env.step_and_maybe_reset(td)
             ended += int(out["next", "done"].sum())
         seconds = time.perf_counter() - start
-        dt = env.meta_data.tensordict.get("physics_dt", None) if False else _dt(layout, physics_dt)
     finally:
         env.close()
+    dt = resolve_env_config(layout, **_physics(physics_dt))[0].physics.dt
     return _record(layout, "parallel", workers, rounds * workers, seconds, ended, dt)
-
-
-def _dt(layout: str, physics_dt: float | None) -> float:
-    from herd.envs import resolve_env_config
-
-    return resolve_env_config(layout, **_physics(physics_dt))[0].physics.dt
 
 
 def _physics(physics_dt: float | None) -> dict:
@@ -160,22 +152,23 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
             elif impl == "env":
                 rec = bench_env(layout, args.steps, args.seed, args.physics_dt)
             else:
-                rec = bench_parallel(
-                    layout, args.steps, args.seed, args.physics_dt, args.workers, args.mp_start_method
-                )
+                rec = bench_parallel(layout, args.steps, args.seed, args.physics_dt, args.workers, args.mp_start_method)
             by_impl[impl] = rec
-            if impl == "env" and "world" in by_impl:
-                rec["env_overhead"] = round(rec["seconds"] / by_impl["world"]["seconds"] - 1, 4)
-            records.append(rec)
+        if "world" in by_impl and "env" in by_impl:
+            ratio = by_impl["env"]["seconds"] / by_impl["world"]["seconds"]
+            by_impl["env"]["env_overhead"] = round(ratio - 1, 4)
+        for rec in by_impl.values():
             print(json.dumps(rec) if args.json else _human(rec), flush=True)
+        records.extend(by_impl.values())
     return records
 
 
 def _human(rec: dict) -> str:
     extra = f", env overhead {rec['env_overhead']:+.1%}" if "env_overhead" in rec else ""
     return (
-        f"{rec['layout']:14s} {rec['impl']:8s} x{rec['workers']}: {rec['steps']} steps in {rec['seconds']:.2f} s "
-        f"= {rec['steps_per_s']:.1f} steps/s, {rec['episodes_ended']} episodes ended, dt {rec['physics_dt']}{extra}"
+        f"{rec['layout']:14s} {rec['impl']:8s} x{rec['workers']}: {rec['steps']} steps in "
+        f"{rec['seconds']:.2f} s = {rec['steps_per_s']:.1f} steps/s, {rec['episodes_ended']} episodes ended, "
+        f"dt {rec['physics_dt']}{extra}"
     )
 
 

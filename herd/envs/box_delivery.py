@@ -20,8 +20,6 @@ from herd.envs.specs import (
 )
 from herd.world import BoxDeliveryWorld, StepResult, WorldConfig
 from herd.world.actions import check_action
-from herd.world.config import ROBOT_RADIUS
-from herd.world.controller import fix_last_segment, path_headings
 
 _FALSE = torch.zeros(1, dtype=torch.bool)
 
@@ -56,7 +54,7 @@ class BoxDeliveryEnv(EnvBase):
             scratch.reset(0)
             pixels_shape = tuple(scratch.render().shape)
         self.observation_spec = observation_spec(pixels_shape)
-        self.action_spec = action_spec(with_waypoints=low_level != "spfa")
+        self.full_action_spec = action_spec(with_waypoints=low_level != "spfa")
         self.reward_spec = reward_spec()
         self.full_done_spec = done_spec()
         self._pending_seed: int | None = None
@@ -67,6 +65,8 @@ class BoxDeliveryEnv(EnvBase):
     # --- TorchRL hooks --------------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:
         """The next reset calls world.reset(seed); later resets continue that stream."""
+        if seed is not None and not 0 <= int(seed) < 2**32:
+            raise ValueError(f"seed must be an integer in 0..2**32-1 (numpy RandomState), got {seed}")
         self._pending_seed = None if seed is None else int(seed)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
@@ -148,10 +148,7 @@ class BoxDeliveryEnv(EnvBase):
 
     def _shortest_path_pushes(self, action: int) -> bool:
         """Reference §9: the box-in-path test on the SPFA path, as executed (with the last-segment fix)."""
-        world = self.world
-        path = world.plan_path(world.goal_from_action(action))
-        fix_last_segment(path, path_headings(path), ROBOT_RADIUS)
-        return world.path_pushes_box(path)
+        return self.world.path_pushes_box(self.world.action_path(action))
 
 
 def _action(action: torch.Tensor | None) -> int:
@@ -175,8 +172,7 @@ def _waypoints(tensordict: TensorDictBase) -> np.ndarray | None:
         raise ValueError(f"waypoints must have shape ({MAX_WAYPOINTS}, 2), got {tuple(wp.shape)}")
     if tuple(valid.shape) != (MAX_WAYPOINTS,) or valid.dtype != torch.bool:
         raise ValueError(
-            f"waypoints_valid must be bool of shape ({MAX_WAYPOINTS},), "
-            f"got {valid.dtype} of shape {tuple(valid.shape)}"
+            f"waypoints_valid must be bool of shape ({MAX_WAYPOINTS},), got {valid.dtype} of shape {tuple(valid.shape)}"
         )
     points = wp.detach().cpu().numpy().astype(np.float64)
     if not np.isfinite(points).all():
@@ -186,7 +182,5 @@ def _waypoints(tensordict: TensorDictBase) -> np.ndarray | None:
     if count == 0:
         return None
     if count < 2:
-        raise ValueError(
-            "waypoints_valid marks 1 point; a path needs at least 2 (start, goal), or 0 for none supplied"
-        )
+        raise ValueError("waypoints_valid marks 1 point; a path needs at least 2 (start, goal), or 0 for none supplied")
     return points[mask]

@@ -6,10 +6,13 @@ import copy
 from collections.abc import Mapping
 from typing import Any
 
+from omegaconf import DictConfig, OmegaConf
+
 from herd.envs.box_delivery import BoxDeliveryEnv
 from herd.world import WorldConfig
+from herd.world.layout import LAYOUT_NAMES, MIXED_LAYOUTS
 
-LAYOUTS = ("small_empty", "small_columns", "large_columns", "large_divider", "large_empty", "large_mixed")
+LAYOUTS = (*LAYOUT_NAMES, *MIXED_LAYOUTS)  # every value of cfg.env.layout; one conf/env/<name>.yaml each
 # conf/reward/{sam,herd}.yaml: SAM sums the progress of every box; HeRD rewards the box that moved most
 # and charges 0.2 / 8 per metre driven (reference §7).
 REWARD_PRESETS: dict[str, dict[str, Any]] = {
@@ -68,7 +71,7 @@ def _split(cfg: str | Mapping | None) -> tuple[dict, dict, int | None]:
         return {}, {}, None
     if isinstance(cfg, str):
         return {"layout": cfg}, {}, None
-    if not isinstance(cfg, Mapping) and not _is_dictconfig(cfg):
+    if not isinstance(cfg, Mapping | DictConfig):
         raise ValueError(f"make_env takes a layout name or a mapping, got {type(cfg).__name__}")
     data = _plain(cfg)
     if "env" not in data:  # the env group on its own
@@ -85,20 +88,14 @@ def _reward_fields(reward: str | Mapping) -> dict:
         if reward not in REWARD_PRESETS:
             raise ValueError(f"unknown reward preset {reward!r}; known: {sorted(REWARD_PRESETS)}")
         return dict(REWARD_PRESETS[reward])
-    if isinstance(reward, Mapping) or _is_dictconfig(reward):
+    if isinstance(reward, Mapping | DictConfig):
         return _plain(reward)
     raise ValueError(f"reward must be a preset name or a mapping of RewardConfig fields, got {reward!r}")
 
 
-def _is_dictconfig(obj: Any) -> bool:
-    return type(obj).__name__ == "DictConfig"
-
-
 def _plain(obj: Any) -> Any:
     """Deep copy into plain dicts (WorldConfig.from_dict recognises nested dicts, not DictConfig)."""
-    if _is_dictconfig(obj):
-        from omegaconf import OmegaConf
-
+    if isinstance(obj, DictConfig):
         return OmegaConf.to_container(obj, resolve=True)
     if isinstance(obj, Mapping):
         return {k: _plain(v) for k, v in obj.items()}

@@ -60,7 +60,17 @@ class ReportingParallelEnv(ParallelEnv):
     def __init__(self, *args: Any, error_file: str, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._error_file = error_file
+        self._worker_failed = False
         weakref.finalize(self, _remove, error_file)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        """Close; after a worker failure (already reported) the dead workers do not raise again."""
+        try:
+            super().close(raise_if_closed=raise_if_closed)
+        except RuntimeError:
+            if not self._worker_failed:
+                raise
+            self.is_closed = True
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         try:
@@ -94,6 +104,7 @@ class ReportingParallelEnv(ParallelEnv):
         return tensordict
 
     def _raise_worker_error(self, err: Exception) -> None:
+        self._worker_failed = True
         try:
             with open(self._error_file) as f:
                 line = f.readline()

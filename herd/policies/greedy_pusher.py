@@ -32,5 +32,6 @@ class GreedyPusher:
         dist = np.linalg.norm(offset)
         if dist < STANDOFF + 0.4 and offset @ u > ALIGN_COS * dist:
             return planner.shortest_path(robot, target, True)  # lined up: push (around statics if needed)
-        approach = planner.shortest_path(robot, box - u * STANDOFF, True)
+        # the push start, moved into free space so the robot never aims at a wall (boxes near walls)
+        approach = planner.shortest_path(robot, planner.nearest_free_world(box - u * STANDOFF), True)
         return np.vstack([approach, target[None]])  # line up behind the box, then push

@@ -107,9 +107,7 @@ class BoxDeliveryWorld:
         if (action is None) == (path is None):
             raise ValueError("step() takes exactly one of `action` (a pixel index) or `path` (waypoints)")
         if action is not None:
-            path = self.plan_path(self.goal_from_action(check_action(action)))
-            heads = ctl.path_headings(path)
-            ctl.fix_last_segment(path, heads, ROBOT_RADIUS)
+            path, heads = self._action_route(action)
         else:
             path = check_path(path)
             heads = ctl.path_headings(path)
@@ -159,6 +157,16 @@ class BoxDeliveryWorld:
     def plan_path(self, goal: np.ndarray) -> np.ndarray:
         """Shortest path from the robot to `goal`, reusing the robot's distance field of this step."""
         return self.planner.shortest_path(self.scene.robot_pose[:2], goal, True, field=self._robot_field)
+
+    def action_path(self, action: int) -> np.ndarray:
+        """The waypoints `step(action)` would follow now (shortest path with the last-segment fix)."""
+        return self._action_route(action)[0]
+
+    def _action_route(self, action: int) -> tuple[np.ndarray, np.ndarray]:
+        path = self.plan_path(self.goal_from_action(check_action(action)))
+        heads = ctl.path_headings(path)  # before the fix: the final heading keeps the original segment's
+        ctl.fix_last_segment(path, heads, ROBOT_RADIUS)
+        return path, heads
 
     def path_pushes_box(self, path: np.ndarray) -> bool:
         return path_pushes_box(path, self.scene.box_vertices())

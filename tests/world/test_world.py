@@ -163,3 +163,10 @@ def _depth_ok(world, b: int, tol: float = 0.03) -> bool:
     centre = verts.mean(axis=0)
     inner = centre + (verts - centre) * (1 - tol / 0.31)
     return all(static_distance(v[0], v[1], world._statics) > 0 for v in inner)
+
+
+def test_action_path_is_what_step_follows():
+    world = BoxDeliveryWorld({"layout": "small_columns"}, seed=4)
+    world.reset()
+    path = world.action_path(1234)
+    assert np.array_equal(world.step(1234).path, path)

@@ -1,0 +1,149 @@
+"""Double DQN update and greedy-action throughput of a spatial Q-network, on random replay-shaped batches.
+
+    python -m herd.bench.dqn --qnet lite --batch-size 32 --iters 50 --threads 2 --json
+
+One update is what training does per env step: DQNLoss (online forward on s and s', target forward on
+s'), backward, grad-norm clipping, SGD step and HardUpdate bookkeeping. `act_ms` is QValueActor on one
+unbatched observation without grad. Times are medians after `--warmup` untimed iterations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+import time
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDict
+
+from herd.models import QNETS, make_qnet
+from herd.models.dqn import make_double_dqn, random_batch
+from herd.models.flops import count_flops, count_params
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def _median(xs: list[float]) -> float:
+    xs = sorted(xs)
+    return xs[len(xs) // 2]
+
+
+def bench(
+    qnet: str,
+    batch_size: int = 32,
+    iters: int = 20,
+    warmup: int = 3,
+    act_iters: int = 50,
+    device: str = "cpu",
+    bf16: bool = False,
+    net_kw: dict | None = None,
+    seed: int = 0,
+) -> dict:
+    """Time `iters` full updates and `act_iters` greedy actions; returns the JSON record."""
+    if iters < 1 or warmup < 0 or act_iters < 1 or batch_size < 1:
+        raise ValueError(
+            f"need iters, act_iters, batch_size >= 1 and warmup >= 0 (got {iters}, {act_iters}, {batch_size}, {warmup})"
+        )
+    torch.manual_seed(seed)
+    dev = torch.device(device)
+    net = make_qnet(qnet, **(net_kw or {}))
+    params, flops = count_params(net), count_flops(net, batch_size=1)
+    dqn = make_double_dqn(net.to(dev))
+    batch = random_batch(batch_size, torch.Generator().manual_seed(seed)).to(dev)
+    amp = torch.autocast(dev.type, dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
+
+    def update_once() -> float:
+        b = batch.clone()  # the loss writes td_error into its input; a fresh sample each time
+        _sync(dev)
+        t = time.perf_counter()
+        with amp:
+            loss = dqn.loss(b)["loss"]
+        dqn.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(dqn.loss.parameters(), dqn.grad_clip)
+        dqn.optimizer.step()
+        dqn.updater.step()
+        _sync(dev)
+        return time.perf_counter() - t
+
+    for _ in range(warmup):
+        update_once()
+    update_s = [update_once() for _ in range(iters)]
+
+    one = TensorDict({"observation": batch["observation"][0]}, [])
+    act_s = []
+    with torch.no_grad(), amp:
+        for i in range(warmup + act_iters):
+            td = one.clone()
+            _sync(dev)
+            t = time.perf_counter()
+            int(dqn.actor(td)["action"])  # the env needs the index on the host
+            if i >= warmup:
+                act_s.append(time.perf_counter() - t)
+    update_ms = 1e3 * _median(update_s)
+    return {
+        "qnet": qnet,
+        "net_kw": net_kw or {},
+        "batch_size": batch_size,
+        "params": params,
+        "gflops_forward": flops / 1e9,  # one observation (batch 1)
+        "update_ms": update_ms,
+        "update_ms_min": 1e3 * min(update_s),
+        "updates_per_s": 1e3 / update_ms,
+        "act_ms": 1e3 * _median(act_s),
+        "iters": iters,
+        "threads": torch.get_num_threads(),
+        "device": str(dev) if dev.type == "cpu" else torch.cuda.get_device_name(dev),
+        "bf16": bf16,
+        "torch": torch.__version__,
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--qnet", choices=sorted(QNETS), default="lite")
+    ap.add_argument("--batch-size", type=int, default=32)
+    ap.add_argument("--iters", type=int, default=20)
+    ap.add_argument("--warmup", type=int, default=3)
+    ap.add_argument("--act-iters", type=int, default=50)
+    ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--bf16", action="store_true", help="bf16 autocast around the forward passes")
+    ap.add_argument("--net-kw", type=json.loads, default=None, help="network kwargs as JSON, e.g. '{\"stem\": 4}'")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true", help="print one JSON line")
+    args = ap.parse_args(argv)
+    if args.threads is not None:
+        if args.threads < 1:
+            ap.error(f"--threads must be >= 1, got {args.threads}")
+        torch.set_num_threads(args.threads)
+    rec = bench(
+        args.qnet,
+        args.batch_size,
+        args.iters,
+        args.warmup,
+        args.act_iters,
+        args.device,
+        args.bf16,
+        args.net_kw,
+        args.seed,
+    )
+    if args.json:
+        print(json.dumps(rec), flush=True)
+    else:
+        print(
+            f"{rec['qnet']}: {rec['params']:,} params, {rec['gflops_forward']:.3f} GFLOP/obs, update "
+            f"{rec['update_ms']:.1f} ms ({rec['updates_per_s']:.1f}/s) at batch {rec['batch_size']}, act "
+            f"{rec['act_ms']:.2f} ms, {rec['threads']} threads, {rec['device']}, torch {rec['torch']}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,95 @@
+"""TorchRL Double DQN parts around a spatial Q-network (§8): actor, loss, target updater, optimiser, update."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule
+from torch import nn
+from torchrl.data import Categorical
+from torchrl.modules import QValueActor
+from torchrl.objectives import DQNLoss, HardUpdate, ValueEstimators
+
+from herd.world.config import NUM_ACTIONS
+
+# Where the env writes a transition's discount exponent (herd.envs.specs.DISCOUNT_STEPS_KEY): TD0 then
+# discounts by gamma ** steps_to_next_obs (reference: 0.99 ** (robot distance / 2.5)).
+STEPS_KEY = ("next", "steps_to_next_obs")
+
+
+def hard_update_interval(k: int) -> int:
+    """HardUpdate copies on its (interval+1)-th step() call, so pass k-1 to copy every k updates."""
+    if int(k) != k or k < 1:
+        raise ValueError(f"target copy period must be a positive integer, got {k}")
+    return int(k) - 1
+
+
+def make_qvalue_actor(net: nn.Module) -> QValueActor:
+    """Greedy actor over the 9216 pixels: writes action, action_value and chosen_action_value."""
+    module = TensorDictModule(net, in_keys=["observation"], out_keys=["action_value"])
+    return QValueActor(module, spec=Categorical(NUM_ACTIONS))
+
+
+@dataclass
+class DoubleDQN:
+    """Everything one update needs; `update(batch)` runs loss, backward, clipping, SGD step and target step."""
+
+    actor: QValueActor
+    loss: DQNLoss
+    updater: HardUpdate
+    optimizer: torch.optim.Optimizer
+    grad_clip: float
+
+    def update(self, batch: TensorDictBase) -> torch.Tensor:
+        """One gradient step on a sampled batch; returns the (detached) loss."""
+        loss = self.loss(batch)["loss"]
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.grad_clip)
+        self.optimizer.step()
+        self.updater.step()
+        return loss.detach()
+
+
+def make_double_dqn(
+    net: nn.Module,
+    gamma: float = 0.99,
+    target_update_every: int = 1000,
+    lr: float = 0.01,
+    momentum: float = 0.9,
+    weight_decay: float = 1e-4,
+    grad_clip: float = 10.0,
+) -> DoubleDQN:
+    """Reference Double DQN (§8): smooth-L1 TD(0) on the target net at the online argmax, hard copy every K."""
+    actor = make_qvalue_actor(net)
+    loss = DQNLoss(actor, loss_function="smooth_l1", delay_value=True, double_dqn=True)
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+    loss.value_estimator.set_keys(steps_to_next_obs=STEPS_KEY)
+    updater = HardUpdate(loss, value_network_update_interval=hard_update_interval(target_update_every))
+    opt = torch.optim.SGD(loss.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
+    return DoubleDQN(actor, loss, updater, opt, grad_clip)
+
+
+def random_batch(batch_size: int, generator: torch.Generator | None = None) -> TensorDictBase:
+    """A replay-buffer-shaped batch of random transitions (uint8 maps), for benchmarks and tests."""
+    from tensordict import TensorDict
+
+    from herd.models.spatial_qnet import OBS_SHAPE
+
+    b, g = batch_size, generator
+
+    def obs() -> torch.Tensor:
+        return torch.randint(0, 256, (b, *OBS_SHAPE), dtype=torch.uint8, generator=g)
+
+    done = torch.rand(b, 1, generator=g) < 0.1
+    nxt = {
+        "observation": obs(),
+        "reward": torch.randn(b, 1, generator=g),
+        "done": done,
+        "terminated": done.clone(),
+        "steps_to_next_obs": torch.rand(b, 1, generator=g) * 8,
+    }
+    action = torch.randint(0, NUM_ACTIONS, (b,), generator=g)
+    return TensorDict({"observation": obs(), "action": action, "next": nxt}, batch_size=[b])

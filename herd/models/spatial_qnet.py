@@ -1,0 +1,38 @@
+"""Shared input/output handling of the spatial-action-map Q-networks (uint8 maps in, flat Q-values out)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from herd.world.config import LOCAL_MAP_PIXELS, NUM_ACTIONS
+
+OBS_CHANNELS = 4
+OBS_SHAPE = (OBS_CHANNELS, LOCAL_MAP_PIXELS, LOCAL_MAP_PIXELS)
+
+
+def obs_scale(obs: torch.Tensor) -> float:
+    """The factor that maps an observation to [0,1]: 1/255 for uint8 (torchvision ToTensor), 1 for floats."""
+    if obs.dtype == torch.uint8:
+        return 1.0 / 255
+    if obs.is_floating_point():
+        return 1.0
+    raise ValueError(f"observation dtype must be uint8 (or float already in [0,1]), got {obs.dtype}")
+
+
+class SpatialQNet(nn.Module):
+    """Base class: subclasses map a raw [B,4,96,96] observation (uint8, or float in [0,1]) to [B,1,96,96]."""
+
+    def q_map(self, obs: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """[B,4,96,96] -> [B,9216] (or [4,96,96] -> [9216], as QValueActor may call it); index = row*96+col."""
+        if obs.dim() not in (3, 4) or tuple(obs.shape[-3:]) != OBS_SHAPE:
+            raise ValueError(f"observation must be [B,4,96,96] or [4,96,96], got {tuple(obs.shape)}")
+        obs_scale(obs)  # dtype check before any work
+        unbatched = obs.dim() == 3
+        if unbatched:
+            obs = obs.unsqueeze(0)
+        q = self.q_map(obs).reshape(obs.shape[0], NUM_ACTIONS)
+        return q[0] if unbatched else q
