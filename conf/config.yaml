@@ -3,6 +3,31 @@
 defaults:
   - env: small_empty
   - reward: sam
+  - qnet: lite
+  - trainer: dqn
+  - logger: csv
   - _self_
 
+name: default  # experiment name: the first part of the run folder
 seed: 0  # first env reset seed; parallel workers take the next seeds of TorchRL's seed chain
+device: auto  # auto | cpu | cuda
+eval:
+  layouts: [small_empty]  # evaluated after training, N greedy episodes each on fixed seeds
+  episodes: 20
+  seed: 1  # the reference protocol: one RandomState(1) stream per layout, its first reset skipped
+  videos: 1  # episodes per layout written to video (0: none)
+
+hydra:
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        kv_sep: "="
+        item_sep: ","
+        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes]
+  # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
+  run:
+    dir: runs/${name}/${hydra:job.override_dirname}
+  sweep:
+    dir: runs/multirun
+    subdir: ${name}/${hydra:job.override_dirname}

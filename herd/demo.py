@@ -21,9 +21,7 @@ from herd.world.render import VideoWriter
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--layout", default="small_columns", choices=[*LAYOUT_NAMES, *MIXED_LAYOUTS])
     parser.add_argument("--steps", type=int, default=25, help="decision steps at most")
     parser.add_argument("--seed", type=int, default=0)

@@ -117,6 +117,15 @@ class BoxDeliveryEnv(EnvBase):
         return TensorDict(out, batch_size=(), device=self.device)
 
     # --- rendering ------------------------------------------------------------------------------
+    def episode_rng_state(self) -> tuple:
+        """The world's RandomState at the start of the current episode."""
+        return self.world.episode_rng_state
+
+    def replay_episode(self, rng_state: tuple) -> None:
+        """Make the next reset redraw the episode that started from `rng_state` (exact resume)."""
+        self._pending_seed = None
+        self.world.rng.set_state(rng_state)
+
     def render(self) -> np.ndarray:
         """uint8 (H, W, 3) top-down RGB frame of the room, with the path executed by the last step."""
         if self.world.layout is None:

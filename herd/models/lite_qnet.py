@@ -1,4 +1,4 @@
-"""`lite`: a CPU-sized U-Net Q-network: space-to-depth in, residual levels at 1/s..1/(4s), depth-to-space out."""
+"""`lite`: a CPU-sized U-Net Q-network: patchify stem, residual levels at 1/s..1/(4s), depth-to-space out."""
 
 from __future__ import annotations
 
@@ -24,9 +24,10 @@ class ResBlock(nn.Module):
 
 
 class LiteQNet(SpatialQNet):
-    """Pixel-unshuffle by `stem` and a 1x1 conv; encoder levels (3x3 stride-2 conv + ResBlocks) of `widths`;
-    decoder: 1x1 projection, nearest x2 and add to the skip; a 1x1 head to stem**2 channels and
-    pixel-shuffle back to 96x96 (`head="shuffle"`: every pixel its own Q-value) or 1 channel + bilinear."""
+    """Stem: a `stem`-sized stride-`stem` conv (space-to-depth + 1x1, without the slow permute).
+    Encoder levels of `widths`: 3x3 stride-2 conv + `blocks` ResBlocks. Decoder: 1x1 projection, nearest
+    x2, add the skip. Head: 1x1 to stem**2 channels and pixel-shuffle to 96x96 (`head="shuffle"`: every
+    pixel its own Q-value), or 1 channel and a bilinear upsample (`head="bilinear"`)."""
 
     def __init__(
         self,
@@ -45,7 +46,7 @@ class LiteQNet(SpatialQNet):
         if 96 % (stem * 2 ** (len(widths) - 1)):
             raise ValueError(f"stem {stem} with {len(widths)} levels does not divide the 96-pixel map")
         self.stem, self.head_kind = stem, head
-        self.stem_conv = nn.Conv2d(in_channels * stem**2, widths[0], 1)
+        self.stem_conv = nn.Conv2d(in_channels, widths[0], stem, stride=stem)
         self.enc = nn.ModuleList()
         for i, (w, b) in enumerate(zip(widths, blocks, strict=True)):
             down = [] if i == 0 else [nn.Conv2d(widths[i - 1], w, 3, stride=2, padding=1), nn.ReLU()]
@@ -56,12 +57,12 @@ class LiteQNet(SpatialQNet):
             if isinstance(m, nn.Conv2d):
                 nn.init.kaiming_normal_(m.weight, mode="fan_out", nonlinearity="relu")
                 nn.init.zeros_(m.bias)
+        self.head.reset_parameters()  # PyTorch's default, as the reference's head: small initial Q-values
 
     def q_map(self, obs: torch.Tensor) -> torch.Tensor:
-        # Space-to-depth on the raw (uint8) tensor, then fold the 1/255 into the stem weights: the
-        # full-resolution float division is the most expensive elementwise op at this size.
-        h = F.pixel_unshuffle(obs, self.stem).float()
-        h = F.relu(F.conv2d(h, self.stem_conv.weight * obs_scale(obs), self.stem_conv.bias))
+        # The 1/255 is folded into the (tiny) stem weights: no full-resolution float division.
+        w = self.stem_conv.weight * obs_scale(obs)
+        h = F.relu(F.conv2d(obs.float(), w, self.stem_conv.bias, stride=self.stem))
         skips = []
         for level in self.enc:
             h = level(h)

@@ -75,6 +75,8 @@ class BoxDeliveryWorld:
     def reset(self, seed: int | None = None) -> dict[str, np.ndarray]:
         if seed is not None:
             self.rng = np.random.RandomState(seed)
+        # replaying from here redraws this episode (exact training resume at an episode boundary)
+        self.episode_rng_state = self.rng.get_state()
         layout = sample_layout(self.config.layout, self.rng)
         self.layout = layout
         self.geom = MapGeometry.for_room(layout.room_length, layout.room_width)

@@ -1,0 +1,11 @@
+# @package _global_
+# The Spatial Action Maps baseline per environment: cumulative progress reward, shortest-path low level.
+# python -m herd.train +experiment=sam env=small_columns
+defaults:
+  - override /reward: sam
+
+name: sam
+env:
+  low_level: spfa
+eval:
+  layouts: ["${env.layout}"]

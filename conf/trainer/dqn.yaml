@@ -1,0 +1,23 @@
+# Double DQN over the spatial action map; defaults are the reference's (HERD_REFERENCE.md §8).
+total_steps: 60000  # env steps after the warm-up (the reference runs total + learning_starts)
+learning_starts: 1000  # uniform random actions before learning starts
+batch_size: 32
+buffer_size: 10000
+updates_per_step: 1
+frames_per_batch: 1  # env steps collected between update rounds (1: the reference's one update per step)
+gamma: 0.99  # discount per ministep: gamma ** (robot_distance / 2.5)
+eps_init: 1.0
+eps_end: 0.01
+eps_steps: 6000  # linear annealing after the warm-up
+target_update_every: 1000  # updates between hard target copies
+lr: 0.01
+momentum: 0.9
+weight_decay: 0.0001
+grad_clip: 10.0
+num_envs: 1  # > 1: a ParallelEnv of that many workers
+checkpoint_every: 6000  # env steps
+log_every: 100  # env steps
+progress_bar: true
+channels_last: false  # CUDA only
+bf16: false  # CUDA only: autocast the Q-network in bfloat16
+max_wall_minutes: 0  # > 0: checkpoint and stop after this many minutes (resume by running again)

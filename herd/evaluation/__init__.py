@@ -1,0 +1,1 @@
+"""Evaluation on fixed seeds: episodes, summaries, tables, videos."""

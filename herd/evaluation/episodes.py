@@ -1,0 +1,126 @@
+"""Evaluation episodes on fixed seeds, shared by every policy compared, and their summary table.
+
+Protocol (reference §12): per layout one env seeded once with `seed`, its first reset skipped, then N
+episodes from that stream; greedy actions (epsilon 0). Boxes and distance are reported as mean and
+population standard deviation, as in the paper's tables.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from herd.envs import make_env
+from herd.world.config import NUM_ACTIONS
+from herd.world.render import VideoWriter
+
+Policy = Callable[[TensorDictBase], TensorDictBase]
+METRICS = ("boxes", "distance", "steps", "reward")
+
+
+def random_policy(seed: int) -> Policy:
+    """Uniform random pixels from a seeded generator (the random-goal baseline)."""
+    gen = torch.Generator().manual_seed(seed)
+
+    def act(td: TensorDictBase) -> TensorDictBase:
+        td["action"] = torch.randint(0, NUM_ACTIONS, (), generator=gen)
+        return td
+
+    return act
+
+
+def run_episodes(
+    policy: Policy,
+    env_cfg: Any,
+    layout: str,
+    episodes: int,
+    seed: int,
+    video_dir: Path | None = None,
+    videos: int = 0,
+    policy_name: str = "policy",
+    max_steps: int = 100_000,
+) -> list[dict[str, Any]]:
+    """One row per episode: boxes delivered, robot distance, odometry, steps, reward."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be positive, got {episodes}")
+    env = make_env(env_cfg, layout=layout)
+    env.set_seed(seed)
+    env.reset()  # the reference evaluates resets 2..N+1 of the seeded stream
+    rows = []
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for episode in range(episodes):
+            td = env.reset()
+            writer = None
+            if video_dir is not None and episode < videos:
+                video_dir.mkdir(parents=True, exist_ok=True)
+                writer = VideoWriter(video_dir / f"{policy_name}_{layout}_ep{episode:02d}.gif", fps=4)
+                writer.append(env.render())
+            totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
+            for _ in range(max_steps):
+                td = policy(td)
+                td = env.step(td)
+                nxt = td["next"]
+                totals["steps"] += 1
+                totals["reward"] += float(nxt["reward"])
+                totals["distance"] += float(nxt["robot_distance"])
+                totals["odometry"] += float(nxt["odometry"])
+                totals["boxes"] = int(nxt["boxes_total"])
+                if writer is not None:
+                    writer.append(env.render())
+                if bool(nxt["done"]):
+                    break
+                td = nxt.clone()
+            if writer is not None:
+                writer.close()
+            rows.append({"policy": policy_name, "layout": layout, "episode": episode, **totals})
+    env.close()
+    return rows
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
+    """{policy: {layout: {metric_mean, metric_std}}} with population standard deviations."""
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for row in rows:
+        out.setdefault(row["policy"], {}).setdefault(row["layout"], {})
+    for policy, layouts in out.items():
+        for layout in layouts:
+            sel = [r for r in rows if r["policy"] == policy and r["layout"] == layout]
+            stats: dict[str, float] = {"episodes": len(sel)}
+            for m in METRICS:
+                values = np.array([r[m] for r in sel], dtype=float)
+                stats[f"{m}_mean"], stats[f"{m}_std"] = float(values.mean()), float(values.std())
+            layouts[layout] = stats
+    return out
+
+
+def table(summary: dict[str, dict[str, dict[str, float]]]) -> str:
+    """Markdown table in the paper's format: boxes delivered and distance (m), mean ± std."""
+    lines = ["| policy | environment | boxes | distance (m) | steps |", "|---|---|---|---|---|"]
+    for policy, layouts in summary.items():
+        for layout, s in layouts.items():
+            lines.append(
+                f"| {policy} | {layout} | {s['boxes_mean']:.2f} ± {s['boxes_std']:.2f} "
+                f"| {s['distance_mean']:.1f} ± {s['distance_std']:.1f} | {s['steps_mean']:.1f} |"
+            )
+    return "\n".join(lines)
+
+
+def write_results(rows: Sequence[dict[str, Any]], out_dir: Path) -> dict:
+    """episodes.csv (one row per episode) and summary.json; returns the summary."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / "episodes.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    summary = summarise(rows)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+    (out_dir / "table.md").write_text(table(summary) + "\n")
+    return summary

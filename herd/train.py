@@ -1,0 +1,42 @@
+"""Train the spatial-action-map Double DQN (`python -m herd.train +experiment=sam env=small_empty`).
+
+The run folder (runs/<name>/<overrides>) is deterministic, so running the same command again resumes
+from its last checkpoint; at the end the greedy policy is evaluated on `eval.layouts`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
+os.environ.setdefault("WANDB_SILENT", "true")
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+def main(cfg: DictConfig) -> dict:
+    from herd.evaluate import evaluate
+    from herd.evaluation.episodes import table
+    from herd.training.dqn_trainer import DQNTrainer
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    trainer = DQNTrainer(cfg, run_dir)
+    if trainer.resumed_from is not None:
+        print(f"resuming from {trainer.resumed_from} (step {trainer.frames})")
+    result = trainer.run()
+    print(json.dumps(result))
+    if result["finished"] and cfg.eval.episodes > 0:
+        baselines = tuple(cfg.eval.get("baselines", []))
+        summary = evaluate(run_dir, baselines=baselines)
+        print(table(summary))
+        result["eval"] = summary
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""Builders that turn the Hydra config into TorchRL parts: env, Q-network, exploration, buffer, logger."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.data import Categorical, LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data.replay_buffers import RandomSampler
+from torchrl.envs import EnvBase
+from torchrl.modules import EGreedyModule
+
+from herd.envs import make_env, make_parallel_env
+from herd.models import make_qnet
+from herd.models.dqn import DoubleDQN, make_double_dqn
+from herd.world.config import NUM_ACTIONS
+
+# What a transition needs for the Double DQN loss; the rest of the env output is logged, not stored.
+BUFFER_KEYS = (
+    "observation",
+    "action",
+    ("next", "observation"),
+    ("next", "reward"),
+    ("next", "done"),
+    ("next", "terminated"),
+    ("next", "steps_to_next_obs"),
+)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name not in ("cpu", "cuda"):
+        raise ValueError(f"device must be auto, cpu or cuda, got {name!r}")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("device=cuda but no CUDA device is available")
+    return torch.device(name)
+
+
+def build_env(cfg: Any, seed: int) -> EnvBase:
+    """The training env: one BoxDeliveryEnv, or a ParallelEnv of `trainer.num_envs` workers."""
+    workers = int(cfg.trainer.num_envs)
+    if workers < 1:
+        raise ValueError(f"trainer.num_envs must be >= 1, got {workers}")
+    if workers == 1:
+        return make_env(cfg, seed=seed)
+    return make_parallel_env(workers, cfg, seed=seed)
+
+
+def build_qnet(cfg: Any, device: torch.device) -> torch.nn.Module:
+    net = make_qnet(cfg.qnet.name).to(device)
+    if device.type == "cuda" and cfg.trainer.channels_last:
+        net = net.to(memory_format=torch.channels_last)
+    return net
+
+
+def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
+    t = cfg.trainer
+    return make_double_dqn(
+        net,
+        gamma=t.gamma,
+        target_update_every=t.target_update_every,
+        lr=t.lr,
+        momentum=t.momentum,
+        weight_decay=t.weight_decay,
+        grad_clip=t.grad_clip,
+    )
+
+
+def build_exploration(cfg: Any, dqn: DoubleDQN) -> tuple[TensorDictSequential, EGreedyModule]:
+    """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up."""
+    t = cfg.trainer
+    egreedy = EGreedyModule(
+        spec=Categorical(NUM_ACTIONS),
+        eps_init=t.eps_init,
+        eps_end=t.eps_end,
+        annealing_num_steps=t.eps_steps,
+        action_key="action",
+    )
+    return TensorDictSequential(dqn.actor, egreedy), egreedy
+
+
+def build_buffer(cfg: Any) -> TensorDictReplayBuffer:
+    """Uniform ring buffer of uint8 maps (about 0.7 GB for the reference's 10,000 transitions)."""
+    t = cfg.trainer
+    return TensorDictReplayBuffer(
+        storage=LazyTensorStorage(int(t.buffer_size)), sampler=RandomSampler(), batch_size=int(t.batch_size)
+    )
+
+
+def build_logger(cfg: Any, run_dir: Path):
+    """TorchRL logger for `logger.backend` (csv | wandb | tensorboard | none); None for none."""
+    from torchrl.record.loggers import get_logger
+
+    backend = cfg.logger.backend
+    if backend in ("none", "", None):
+        return None
+    if backend not in ("csv", "wandb", "tensorboard"):
+        raise ValueError(f"logger.backend must be csv, wandb, tensorboard or none, got {backend!r}")
+    kwargs: dict[str, Any] = {}
+    if backend == "wandb":
+        kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
+        kwargs["dir"] = str(run_dir)
+    return get_logger(backend, logger_name=str(run_dir / "logs"), experiment_name=str(cfg.name), **kwargs)

@@ -1,0 +1,164 @@
+"""Run-folder checkpoints: numbered folders, a `last` pointer, atomic writes, no arbitrary unpickling.
+
+Layout of `<run>/checkpoints/`:
+    step_00006000/state.pt     tensors and plain containers only (torch.load(weights_only=True))
+    step_00006000/config.json  the resolved config that wrote it
+    step_00006000/buffer/      TorchRL's own replay-buffer dump (memory-mapped tensors + JSON); latest only
+    last                       text file naming the latest complete folder
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+# Config keys that may differ between the run that wrote a checkpoint and the one resuming it.
+RESUME_FREE_KEYS = ("logger", "device", "trainer.progress_bar", "trainer.max_wall_minutes")
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that cannot be used: missing, corrupt, or written by another config."""
+
+
+def numpy_state(state: tuple) -> dict[str, Any]:
+    """A RandomState.get_state() tuple as tensors and plain values."""
+    _, keys, pos, has_gauss, gauss = state
+    return {
+        "keys": torch.from_numpy(np.asarray(keys).astype(np.int64)),
+        "pos": pos,
+        "has_gauss": has_gauss,
+        "gauss": gauss,
+    }
+
+
+def numpy_tuple(state: dict[str, Any]) -> tuple:
+    return ("MT19937", state["keys"].numpy().astype(np.uint32), state["pos"], state["has_gauss"], state["gauss"])
+
+
+def rng_state() -> dict[str, Any]:
+    """torch, numpy and Python RNG states as tensors and ints (loadable with weights_only)."""
+    version, internal, gauss_py = random.getstate()
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": numpy_state(np.random.get_state()),
+        "python": {"version": version, "internal": torch.tensor(internal, dtype=torch.int64), "gauss": gauss_py},
+    }
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(numpy_tuple(state["numpy"]))
+    py = state["python"]
+    random.setstate((py["version"], tuple(int(v) for v in py["internal"].tolist()), py["gauss"]))
+
+
+def _flatten(cfg: dict, prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for key, value in cfg.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
+
+
+def config_differences(saved: dict, current: dict) -> list[str]:
+    """Keys whose values differ, ignoring the ones that may change on resume."""
+    a, b = _flatten(saved), _flatten(current)
+    free = tuple(RESUME_FREE_KEYS)
+    keys = sorted(k for k in set(a) | set(b) if not any(k == f or k.startswith(f + ".") for f in free))
+    return [f"{k}: {a.get(k, '<missing>')!r} -> {b.get(k, '<missing>')!r}" for k in keys if a.get(k) != b.get(k)]
+
+
+class Checkpointer:
+    """Saves and finds the checkpoints of one run folder."""
+
+    def __init__(self, root: str | os.PathLike, keep: int = 3) -> None:
+        self.root = Path(root)
+        self.keep = keep
+
+    def save(self, step: int, state: dict[str, Any], config: dict, buffer: Any | None = None) -> Path:
+        """Write `step_<step>` atomically (temporary folder, then rename) and move `last` to it."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        final = self.root / f"step_{step:08d}"
+        tmp = self.root / f".tmp_{final.name}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        torch.save(state, tmp / "state.pt")
+        (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
+        if buffer is not None:
+            buffer.dumps(tmp / "buffer")
+            # TorchRL pickles its prefetch queue; herd never prefetches, and loading must not unpickle
+            (tmp / "buffer" / "prefetch.pkl").unlink(missing_ok=True)
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        pointer = self.root / ".last.tmp"
+        pointer.write_text(final.name)
+        os.replace(pointer, self.root / "last")
+        self._prune(final)
+        return final
+
+    def _prune(self, latest: Path) -> None:
+        """Only the latest checkpoint keeps the replay buffer; only the newest `keep` folders stay."""
+        folders = sorted(p for p in self.root.glob("step_*") if p.is_dir())
+        for old in folders:
+            if old != latest:
+                shutil.rmtree(old / "buffer", ignore_errors=True)
+        for old in folders[: -self.keep] if self.keep > 0 else []:
+            if old != latest:
+                shutil.rmtree(old, ignore_errors=True)
+
+    def latest(self) -> Path | None:
+        pointer = self.root / "last"
+        if not pointer.exists():
+            return None
+        folder = self.root / pointer.read_text().strip()
+        if not (folder / "state.pt").exists():
+            raise CheckpointError(f"{pointer} names {folder.name}, which has no state.pt")
+        return folder
+
+
+def resolve_checkpoint(path: str | os.PathLike) -> Path:
+    """A step folder from a run folder, its checkpoints folder, a `last` file or the step folder itself."""
+    path = Path(path)
+    for candidate in (path, path / "checkpoints"):
+        if (candidate / "state.pt").exists():
+            return candidate
+        if (candidate / "last").exists():
+            found = Checkpointer(candidate).latest()
+            if found is not None:
+                return found
+    if path.name == "last" and path.is_file():
+        return resolve_checkpoint(path.parent)
+    raise CheckpointError(f"no checkpoint found at {path} (expected a run folder, checkpoints/ or step_* folder)")
+
+
+def load_checkpoint(folder: str | os.PathLike, expected_config: dict | None = None) -> tuple[dict, dict]:
+    """(state, config) of a step folder; one clear CheckpointError if it is corrupt or from another config."""
+    folder = Path(folder)
+    try:
+        config = json.loads((folder / "config.json").read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise CheckpointError(f"checkpoint {folder}: unreadable config.json ({err})") from None
+    if (folder / "buffer" / "prefetch.pkl").exists():
+        raise CheckpointError(f"checkpoint {folder}: refusing buffer/prefetch.pkl (loading must not unpickle)")
+    try:
+        state = torch.load(folder / "state.pt", weights_only=True, map_location="cpu")
+    except Exception as err:  # torch raises several types for truncated or foreign files
+        raise CheckpointError(f"checkpoint {folder}: state.pt is corrupt or not a herd checkpoint ({err})") from None
+    if expected_config is not None:
+        diff = config_differences(config, expected_config)
+        if diff:
+            raise CheckpointError(
+                f"checkpoint {folder} was written by another config; differing keys:\n  " + "\n  ".join(diff[:20])
+            )
+    return state, config

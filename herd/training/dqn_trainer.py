@@ -1,0 +1,262 @@
+"""Double DQN training of the spatial Q-network with TorchRL's Collector, replay buffer, loss and updater.
+
+One run folder per experiment and overrides; starting the same command again resumes from its `last`
+checkpoint. A checkpoint restores networks, target network, optimizer, target-copy counter, epsilon,
+counters, RNG states and the replay buffer. The pymunk scene is not checkpointed, so with one env
+checkpoints are taken at the first episode end after each `checkpoint_every` steps, together with the
+world's RNG state at the start of the next episode: a killed run resumed from there replays exactly and
+ends with the same weights as an uninterrupted one. With `num_envs > 1` the workers' episodes in
+progress are lost at a resume; the resumed run starts fresh episodes and differs from then on.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import nullcontext
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from tqdm import tqdm
+
+from herd.training.builders import (
+    BUFFER_KEYS,
+    build_buffer,
+    build_dqn,
+    build_env,
+    build_exploration,
+    build_logger,
+    build_qnet,
+    resolve_device,
+)
+from herd.training.checkpoint import (
+    Checkpointer,
+    load_checkpoint,
+    numpy_state,
+    numpy_tuple,
+    rng_state,
+    set_rng_state,
+)
+
+
+class EpisodeTracker:
+    """Per-env running sums that become one record per finished episode."""
+
+    def __init__(self) -> None:
+        self.reward: dict[int, float] = {}
+        self.distance: dict[int, float] = {}
+        self.steps: dict[int, int] = {}
+        self.finished: list[dict[str, float]] = []
+
+    def add(self, flat: TensorDictBase) -> None:
+        envs = flat.get(("collector", "traj_ids"), None)
+        rewards = flat["next", "reward"].reshape(-1).tolist()
+        distance = flat["next", "robot_distance"].reshape(-1).tolist()
+        boxes = flat["next", "boxes_total"].reshape(-1).tolist()
+        done = flat["next", "done"].reshape(-1).tolist()
+        ids = envs.reshape(-1).tolist() if envs is not None else [0] * len(rewards)
+        for i, r, d, b, end in zip(ids, rewards, distance, boxes, done, strict=True):
+            self.reward[i] = self.reward.get(i, 0.0) + r
+            self.distance[i] = self.distance.get(i, 0.0) + d
+            self.steps[i] = self.steps.get(i, 0) + 1
+            if end:
+                self.finished.append(
+                    {
+                        "reward": self.reward.pop(i),
+                        "distance": self.distance.pop(i),
+                        "steps": self.steps.pop(i),
+                        "boxes": b,
+                    }
+                )
+
+    def pop(self) -> list[dict[str, float]]:
+        out, self.finished = self.finished, []
+        return out
+
+
+class DQNTrainer:
+    """`DQNTrainer(cfg, run_dir).run()`: train, checkpoint, resume, and return the final counters."""
+
+    def __init__(self, cfg: Any, run_dir: str | Path) -> None:
+        self.cfg = cfg
+        self.run_dir = Path(run_dir)
+        self.config = OmegaConf.to_container(cfg, resolve=True)
+        t = cfg.trainer
+        for key in ("total_steps", "batch_size", "buffer_size", "frames_per_batch", "checkpoint_every", "log_every"):
+            if int(t[key]) < 1:
+                raise ValueError(f"trainer.{key} must be a positive integer, got {t[key]}")
+        if int(t.learning_starts) < 0 or int(t.updates_per_step) < 0:
+            raise ValueError("trainer.learning_starts and trainer.updates_per_step must be >= 0")
+        self.device = resolve_device(cfg.device)
+        torch.manual_seed(int(cfg.seed))
+        np.random.seed(int(cfg.seed) % 2**32)
+        self.net = build_qnet(cfg, self.device)
+        self.dqn = build_dqn(cfg, self.net)
+        self.policy, self.egreedy = build_exploration(cfg, self.dqn)
+        self.buffer = build_buffer(cfg)
+        self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
+        self.frames = 0  # env steps collected, warm-up included
+        self.updates = 0
+        self.episodes = 0
+        self.resumed_from: Path | None = None
+        self._env = None
+        self._episode_rng: dict | None = None  # world RNG at the start of the episode to replay on resume
+        self._rng_to_restore: dict | None = None
+        self._restore()
+
+    # --- checkpoints --------------------------------------------------------------------------
+    def state(self) -> dict[str, Any]:
+        return {
+            "qnet": self.net.state_dict(),
+            "loss": self.dqn.loss.state_dict(),
+            "optimizer": self.dqn.optimizer.state_dict(),
+            "updater": self.dqn.updater.state_dict(),
+            "egreedy": self.egreedy.state_dict(),
+            "counters": {"frames": self.frames, "updates": self.updates, "episodes": self.episodes},
+            "rng": rng_state(),
+            "episode_rng": self._episode_rng,
+        }
+
+    def save(self) -> Path:
+        return self.checkpoints.save(self.frames, self.state(), self.config, self.buffer)
+
+    def _restore(self) -> None:
+        folder = self.checkpoints.latest()
+        if folder is None:
+            return
+        state, _ = load_checkpoint(folder, expected_config=self.config)
+        self.net.load_state_dict(state["qnet"])
+        self.dqn.loss.load_state_dict(state["loss"])
+        self.dqn.optimizer.load_state_dict(state["optimizer"])
+        self.dqn.updater.load_state_dict(state["updater"])
+        self.egreedy.load_state_dict(state["egreedy"])
+        counters = state["counters"]
+        self.frames, self.updates, self.episodes = counters["frames"], counters["updates"], counters["episodes"]
+        if (folder / "buffer").exists():
+            self.buffer.loads(folder / "buffer")
+        self._rng_to_restore = state["rng"]  # applied once the collector exists (building it draws numbers)
+        self._episode_rng = state.get("episode_rng")
+        self.resumed_from = folder
+
+    # --- training -----------------------------------------------------------------------------
+    def _autocast(self):
+        if self.device.type == "cuda" and self.cfg.trainer.bf16:
+            return torch.autocast("cuda", dtype=torch.bfloat16)
+        return nullcontext()
+
+    def run(self) -> dict[str, Any]:
+        t = self.cfg.trainer
+        target = int(t.total_steps) + int(t.learning_starts)
+        if self.frames >= target:
+            return self.summary(finished=True)
+        warmup_left = max(0, int(t.learning_starts) - self.frames)
+        single = int(t.num_envs) == 1
+        if self.resumed_from is None:
+            env = build_env(self.cfg, seed=int(self.cfg.seed))
+        elif single and self._episode_rng is not None:
+            env = build_env(self.cfg, seed=None)
+            env.replay_episode(numpy_tuple(self._episode_rng))  # the episode the checkpoint was taken before
+        else:  # workers' episodes in progress are lost: fresh ones, seeded by where the run stopped
+            env = build_env(self.cfg, seed=int(self.cfg.seed) + 7919 * self.frames)
+        collector = Collector(
+            env,
+            self.policy,
+            frames_per_batch=int(t.frames_per_batch) * int(t.num_envs),
+            total_frames=target - self.frames,
+            init_random_frames=warmup_left or None,
+            policy_device=self.device,
+            storing_device="cpu",
+            env_device="cpu",
+            auto_register_policy_transforms=False,
+        )
+        if self._rng_to_restore is not None:
+            set_rng_state(self._rng_to_restore)
+            self._rng_to_restore = None
+        logger = build_logger(self.cfg, self.run_dir)
+        tracker = EpisodeTracker()
+        bar = tqdm(total=target, initial=self.frames, disable=not t.progress_bar, unit="step", dynamic_ncols=True)
+        started = last_log_time = time.perf_counter()
+        last_log_frames, last_log_updates = self.frames, self.updates
+        next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
+        next_log = (self.frames // int(t.log_every) + 1) * int(t.log_every)
+        recent: list[dict[str, float]] = []
+        losses: list[float] = []
+        stopped_early = False
+        try:
+            for batch in collector:
+                flat = batch.reshape(-1)
+                n = flat.numel()
+                self.frames += n
+                self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
+                tracker.add(flat)
+                done_eps = tracker.pop()
+                self.episodes += len(done_eps)
+                recent = (recent + done_eps)[-20:]
+                if self.frames > int(t.learning_starts):
+                    self.egreedy.step(n)
+                    for _ in range(n * int(t.updates_per_step)):
+                        sample = self.buffer.sample().to(self.device)
+                        with self._autocast():
+                            losses.append(float(self.dqn.update(sample)))
+                        self.updates += 1
+                    collector.update_policy_weights_()
+                bar.update(n)
+                if self.frames >= next_log:
+                    now = time.perf_counter()
+                    metrics = self._metrics(recent, losses, now - last_log_time, last_log_frames, last_log_updates)
+                    if logger is not None:
+                        for key, value in metrics.items():
+                            logger.log_scalar(key, value, step=self.frames)
+                    bar.set_postfix(
+                        eps=f"{metrics['train/epsilon']:.2f}",
+                        boxes=f"{metrics.get('train/episode_boxes', float('nan')):.1f}",
+                        sps=f"{metrics['time/env_steps_per_s']:.1f}",
+                    )
+                    losses, last_log_time, last_log_frames, last_log_updates = [], now, self.frames, self.updates
+                    next_log += int(t.log_every)
+                # one env: only at an episode end, where the collector has just reset the world
+                boundary = not single or bool(flat["next", "done"][-1])
+                if boundary and single:
+                    self._episode_rng = numpy_state(env.episode_rng_state())
+                if self.frames >= next_checkpoint and boundary:
+                    self.save()
+                    next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
+                limit = float(t.max_wall_minutes)
+                if limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target:
+                    stopped_early = True
+                    break
+        finally:
+            collector.shutdown()
+            bar.close()
+        self.save()
+        return self.summary(finished=not stopped_early)
+
+    def _metrics(
+        self, recent: list[dict[str, float]], losses: list[float], seconds: float, frames0: int, updates0: int
+    ) -> dict[str, float]:
+        metrics = {
+            "train/epsilon": float(self.egreedy.eps) if self.frames > self.cfg.trainer.learning_starts else 1.0,
+            "train/buffer_size": float(len(self.buffer)),
+            "time/env_steps_per_s": (self.frames - frames0) / max(seconds, 1e-9),
+            "time/updates_per_s": (self.updates - updates0) / max(seconds, 1e-9),
+        }
+        if losses:
+            metrics["train/loss"] = float(np.mean(losses))
+        if recent:
+            for key in ("reward", "boxes", "distance", "steps"):
+                metrics[f"train/episode_{key}"] = float(np.mean([e[key] for e in recent]))
+        return metrics
+
+    def summary(self, finished: bool) -> dict[str, Any]:
+        return {
+            "frames": self.frames,
+            "updates": self.updates,
+            "episodes": self.episodes,
+            "finished": finished,
+            "resumed_from": str(self.resumed_from) if self.resumed_from else None,
+            "run_dir": str(self.run_dir),
+        }
