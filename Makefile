@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 DEVSTAMP := $(VENV)/.installed-dev
 PIP := $(BIN)/pip install -q --disable-pip-version-check
 
-.PHONY: run test lint format bench clean
+.PHONY: run demo test lint format bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -22,7 +22,15 @@ $(DEVSTAMP): $(STAMP)
 	$(BIN)/python -c "import pytest"
 	touch $@
 
+# The main job: a short lite SAM run on small_empty, evaluated against random goals on shared seeds,
+# with a table and one video per policy (about 10 minutes on a 2-core CPU). Run it again to resume.
+RUN_ARGS ?= +experiment=sam env=small_empty name=quickstart trainer.total_steps=8000 \
+	eval.baselines=[random] eval.videos=1
+
 run: $(STAMP)
+	$(BIN)/python -m herd.train $(RUN_ARGS)
+
+demo: $(STAMP)
 	$(BIN)/python -m herd.demo
 
 test: $(DEVSTAMP)

@@ -16,6 +16,7 @@ eval:
   episodes: 20
   seed: 1  # the reference protocol: one RandomState(1) stream per layout, its first reset skipped
   videos: 1  # episodes per layout written to video (0: none)
+  baselines: []  # also evaluate these on the same seeds: random
 
 hydra:
   job:
@@ -24,7 +25,7 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes]
+        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes, trainer.threads]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   run:
     dir: runs/${name}/${hydra:job.override_dirname}

@@ -24,7 +24,7 @@ from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
 def checkpoint_policy(folder: Path) -> tuple[torch.nn.Module, dict]:
     """(greedy Q actor, stored config) from a checkpoint folder."""
     state, config = load_checkpoint(folder)
-    net = make_qnet(config["qnet"]["name"])
+    net = make_qnet(config["qnet"]["name"], **(config["qnet"].get("kwargs") or {}))
     net.load_state_dict(state["qnet"])
     net.eval()
     return make_qvalue_actor(net), config

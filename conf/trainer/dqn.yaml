@@ -14,6 +14,7 @@ lr: 0.01
 momentum: 0.9
 weight_decay: 0.0001
 grad_clip: 10.0
+threads: 0  # torch CPU threads (0: torch's default; 1 is steadier when other jobs share the cores)
 num_envs: 1  # > 1: a ParallelEnv of that many workers
 checkpoint_every: 6000  # env steps
 log_every: 100  # env steps

@@ -47,28 +47,21 @@ def bench(
 ) -> dict:
     """Time `iters` full updates and `act_iters` greedy actions; returns the JSON record."""
     if iters < 1 or warmup < 0 or act_iters < 1 or batch_size < 1:
-        raise ValueError(
-            f"need iters, act_iters, batch_size >= 1 and warmup >= 0 (got {iters}, {act_iters}, {batch_size}, {warmup})"
-        )
+        got = f"iters={iters}, act_iters={act_iters}, batch_size={batch_size}, warmup={warmup}"
+        raise ValueError(f"need iters, act_iters, batch_size >= 1 and warmup >= 0, got {got}")
     torch.manual_seed(seed)
     dev = torch.device(device)
     net = make_qnet(qnet, **(net_kw or {}))
     params, flops = count_params(net), count_flops(net, batch_size=1)
-    dqn = make_double_dqn(net.to(dev))
+    dqn = make_double_dqn(net.to(dev), amp_dtype=torch.bfloat16 if bf16 else None)
     batch = random_batch(batch_size, torch.Generator().manual_seed(seed)).to(dev)
     amp = torch.autocast(dev.type, dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
 
     def update_once() -> float:
-        b = batch.clone()  # the loss writes td_error into its input; a fresh sample each time
+        b = batch.clone()  # the loss writes td_error into its input: a fresh "sample" each time
         _sync(dev)
         t = time.perf_counter()
-        with amp:
-            loss = dqn.loss(b)["loss"]
-        dqn.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(dqn.loss.parameters(), dqn.grad_clip)
-        dqn.optimizer.step()
-        dqn.updater.step()
+        dqn.update(b)
         _sync(dev)
         return time.perf_counter() - t
 
@@ -115,7 +108,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast around the forward passes")
-    ap.add_argument("--net-kw", type=json.loads, default=None, help="network kwargs as JSON, e.g. '{\"stem\": 4}'")
+    kw_help = "network kwargs as JSON, e.g. '{\"stem\": 4}'"
+    ap.add_argument("--net-kw", type=json.loads, default=None, help=kw_help)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)

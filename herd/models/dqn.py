@@ -1,17 +1,19 @@
-"""TorchRL Double DQN parts around a spatial Q-network (§8): actor, loss, target updater, optimiser, update."""
+"""TorchRL Double DQN around a spatial Q-network (§8): actor, loss, target updater, optimiser, update."""
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.data import Categorical
 from torchrl.modules import QValueActor
 from torchrl.objectives import DQNLoss, HardUpdate, ValueEstimators
 
+from herd.models.spatial_qnet import OBS_SHAPE
 from herd.world.config import NUM_ACTIONS
 
 # Where the env writes a transition's discount exponent (herd.envs.specs.DISCOUNT_STEPS_KEY): TD0 then
@@ -34,17 +36,22 @@ def make_qvalue_actor(net: nn.Module) -> QValueActor:
 
 @dataclass
 class DoubleDQN:
-    """Everything one update needs; `update(batch)` runs loss, backward, clipping, SGD step and target step."""
+    """All one update needs: `update(batch)` runs loss, backward, clipping, the SGD step, the target step."""
 
     actor: QValueActor
     loss: DQNLoss
     updater: HardUpdate
     optimizer: torch.optim.Optimizer
     grad_clip: float
+    amp_dtype: torch.dtype | None = None  # e.g. torch.bfloat16: autocast around the forward passes
 
     def update(self, batch: TensorDictBase) -> torch.Tensor:
-        """One gradient step on a sampled batch; returns the (detached) loss."""
-        loss = self.loss(batch)["loss"]
+        """One gradient step on a sampled batch (the loss writes `td_error` into it); returns the loss."""
+        amp = contextlib.nullcontext()
+        if self.amp_dtype is not None:
+            amp = torch.autocast(batch["observation"].device.type, dtype=self.amp_dtype)
+        with amp:
+            loss = self.loss(batch)["loss"]
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.grad_clip)
@@ -61,23 +68,20 @@ def make_double_dqn(
     momentum: float = 0.9,
     weight_decay: float = 1e-4,
     grad_clip: float = 10.0,
+    amp_dtype: torch.dtype | None = None,
 ) -> DoubleDQN:
-    """Reference Double DQN (§8): smooth-L1 TD(0) on the target net at the online argmax, hard copy every K."""
+    """Reference Double DQN (§8): smooth-L1 TD(0), target net at the online argmax, hard copy every K."""
     actor = make_qvalue_actor(net)
     loss = DQNLoss(actor, loss_function="smooth_l1", delay_value=True, double_dqn=True)
     loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
     loss.value_estimator.set_keys(steps_to_next_obs=STEPS_KEY)
     updater = HardUpdate(loss, value_network_update_interval=hard_update_interval(target_update_every))
     opt = torch.optim.SGD(loss.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
-    return DoubleDQN(actor, loss, updater, opt, grad_clip)
+    return DoubleDQN(actor, loss, updater, opt, grad_clip, amp_dtype)
 
 
 def random_batch(batch_size: int, generator: torch.Generator | None = None) -> TensorDictBase:
     """A replay-buffer-shaped batch of random transitions (uint8 maps), for benchmarks and tests."""
-    from tensordict import TensorDict
-
-    from herd.models.spatial_qnet import OBS_SHAPE
-
     b, g = batch_size, generator
 
     def obs() -> torch.Tensor:

@@ -32,7 +32,7 @@ class BasicBlock(nn.Module):
 
 
 class ResNetTrunk(nn.Module):
-    """Stem (7x7/2 conv, ReLU, 3/2 maxpool: 96 -> 24) and four stride-1 stages: [B,4,96,96] -> [B,512,24,24]."""
+    """Stem (7x7/2 conv, ReLU, 3/2 maxpool: 96 -> 24), four stride-1 stages: [B,4,96,96] -> [B,512,24,24]."""
 
     def __init__(self, in_channels: int = OBS_CHANNELS) -> None:
         super().__init__()

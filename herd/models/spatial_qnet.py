@@ -27,12 +27,13 @@ class SpatialQNet(nn.Module):
         raise NotImplementedError
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        """[B,4,96,96] -> [B,9216] (or [4,96,96] -> [9216], as QValueActor may call it); index = row*96+col."""
-        if obs.dim() not in (3, 4) or tuple(obs.shape[-3:]) != OBS_SHAPE:
-            raise ValueError(f"observation must be [B,4,96,96] or [4,96,96], got {tuple(obs.shape)}")
+        """[*B,4,96,96] -> [*B,9216]; any leading batch dims, none included (QValueActor may call it
+        unbatched). Flat index = row * 96 + col."""
+        if obs.dim() < 3 or tuple(obs.shape[-3:]) != OBS_SHAPE:
+            raise ValueError(
+                f"observation must be [*B,4,96,96] (e.g. [B,4,96,96] or [4,96,96]), got {tuple(obs.shape)}"
+            )
         obs_scale(obs)  # dtype check before any work
-        unbatched = obs.dim() == 3
-        if unbatched:
-            obs = obs.unsqueeze(0)
-        q = self.q_map(obs).reshape(obs.shape[0], NUM_ACTIONS)
-        return q[0] if unbatched else q
+        lead = obs.shape[:-3]
+        q = self.q_map(obs.reshape(-1, *OBS_SHAPE))
+        return q.reshape(*lead, NUM_ACTIONS)

@@ -29,6 +29,14 @@ BUFFER_KEYS = (
 )
 
 
+def set_threads(threads: int) -> None:
+    """trainer.threads > 0 pins torch's CPU threads (1 is steadier when other jobs share the cores)."""
+    if threads < 0:
+        raise ValueError(f"trainer.threads must be >= 0 (0: torch's default), got {threads}")
+    if threads:
+        torch.set_num_threads(threads)
+
+
 def resolve_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -50,7 +58,7 @@ def build_env(cfg: Any, seed: int) -> EnvBase:
 
 
 def build_qnet(cfg: Any, device: torch.device) -> torch.nn.Module:
-    net = make_qnet(cfg.qnet.name).to(device)
+    net = make_qnet(cfg.qnet.name, **dict(cfg.qnet.get("kwargs") or {})).to(device)
     if device.type == "cuda" and cfg.trainer.channels_last:
         net = net.to(memory_format=torch.channels_last)
     return net

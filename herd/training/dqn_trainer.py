@@ -32,6 +32,7 @@ from herd.training.builders import (
     build_logger,
     build_qnet,
     resolve_device,
+    set_threads,
 )
 from herd.training.checkpoint import (
     Checkpointer,
@@ -92,6 +93,7 @@ class DQNTrainer:
         if int(t.learning_starts) < 0 or int(t.updates_per_step) < 0:
             raise ValueError("trainer.learning_starts and trainer.updates_per_step must be >= 0")
         self.device = resolve_device(cfg.device)
+        set_threads(int(t.threads))
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)

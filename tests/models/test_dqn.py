@@ -140,3 +140,13 @@ def test_actor_greedy_unbatched():
     out = make_qvalue_actor(net)(TensorDict(observation=obs))
     assert out["action"].shape == () and int(out["action"]) == 10 * 96 + 20
     assert out["action_value"].shape == (9216,)
+
+
+def test_update_under_bf16_autocast():
+    torch.manual_seed(0)
+    net = TinyQ()
+    dqn = make_double_dqn(net, amp_dtype=torch.bfloat16)
+    before = net.conv.weight.detach().clone()
+    loss = dqn.update(random_batch(4, torch.Generator().manual_seed(4)))
+    assert torch.isfinite(loss)
+    assert net.conv.weight.dtype == torch.float32 and not torch.equal(net.conv.weight, before)

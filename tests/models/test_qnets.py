@@ -58,7 +58,14 @@ def test_dtype_handling(name, paper, lite):
     with pytest.raises(ValueError, match=r"\[B,4,96,96\]"):
         net(torch.zeros(1, 3, 96, 96, dtype=torch.uint8))
     with pytest.raises(ValueError, match=r"\[B,4,96,96\]"):
-        net(torch.zeros(1, 1, 4, 96, 96, dtype=torch.uint8))
+        net(torch.zeros(96, 96, dtype=torch.uint8))
+
+
+def test_extra_leading_dims(lite):
+    obs = _obs(6, seed=5)
+    with torch.no_grad():
+        q = lite(obs.view(2, 3, 4, 96, 96))  # e.g. a [time, env] rollout
+        torch.testing.assert_close(q, lite(obs).view(2, 3, 9216))
 
 
 def test_flat_index_is_row_major(lite):
@@ -95,7 +102,8 @@ def test_paper_structure(paper):
     assert not any(isinstance(m, nn.Linear) for m in paper.modules())  # the reference fc is unused
     stem = paper.trunk.conv1
     assert (stem.kernel_size, stem.stride, stem.padding, stem.bias) == ((7, 7), (2, 2), (3, 3), None)
-    body = [m for name, m in paper.trunk.named_modules() if name.startswith("layer") and isinstance(m, nn.Conv2d)]
+    convs = paper.trunk.named_modules()
+    body = [m for name, m in convs if name.startswith("layer") and isinstance(m, nn.Conv2d)]
     assert len(body) == 16 + 3  # 8 blocks x 2 convs, 3 downsamples
     assert all(m.stride == (1, 1) and m.bias is None for m in body)
     heads = (paper.head1, paper.head2, paper.head3)
