@@ -25,7 +25,8 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes, trainer.threads]
+        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes, trainer.threads,
+          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.baselines]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   run:
     dir: runs/${name}/${hydra:job.override_dirname}

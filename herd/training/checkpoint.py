@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 # Config keys that may differ between the run that wrote a checkpoint and the one resuming it.
-RESUME_FREE_KEYS = ("logger", "device", "trainer.progress_bar", "trainer.max_wall_minutes", "trainer.threads")
+RESUME_FREE_KEYS = ("logger", "device", "eval", "trainer.progress_bar", "trainer.max_wall_minutes", "trainer.threads")
 
 
 class CheckpointError(RuntimeError):

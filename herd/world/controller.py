@@ -129,6 +129,16 @@ def finish(path, heads, st, x0, y0, x1, y1, th1, hit, p):
 
 
 @njit(cache=True)
+def finish_then_command(path, heads, st, x0, y0, x1, y1, th1, hit, p):
+    """`finish` one physics step and, if the path goes on, the next step's `command` (one compiled call)."""
+    status = finish(path, heads, st, x0, y0, x1, y1, th1, hit, p)
+    if status != RUNNING:
+        return status, 0.0, 0.0, 0.0
+    vx, vy, w = command(path, heads, st, x1, y1, th1, p)
+    return status, vx, vy, w
+
+
+@njit(cache=True)
 def advance_free(path, heads, st, pose, boxes, statics, p):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp  # the C API of pinned pymunk 7.4.0, for the per-step hot loop
 
 from herd.world import controller as ctl
@@ -40,25 +41,30 @@ def _wheel_polys() -> list[list[tuple[float, float]]]:
     return polys
 
 
-def _push_out(body: pymunk.Body, arbiter: pymunk.Arbiter) -> float:
-    """Reference `prevent_boundary_intersection`: reflect and halve velocity, move the body out by the depth."""
-    points = arbiter.contact_point_set
-    normal = points.normal
-    depth = points.points[0].distance if points.points else 0.0
-    v = body.velocity
-    vn = v.x * normal.x + v.y * normal.y
-    body.velocity = (0.5 * (v.x - 2 * vn * normal.x), 0.5 * (v.y - 2 * vn * normal.y))
-    p = body.position
-    body.position = (p.x + normal.x * depth, p.y + normal.y * depth)
+def _push_out(body, arbiter: pymunk.Arbiter) -> float:
+    """Reference `prevent_boundary_intersection`: reflect and halve velocity, move the body out by the depth.
+
+    Works on Chipmunk's structs directly (`body` is a cpBody pointer): this runs for every body touching
+    a wall at every physics step, and pymunk's Python objects cost several times the physics itself.
+    """
+    points = _cp.cpArbiterGetContactPointSet(arbiter._arbiter)
+    nx, ny = points.normal.x, points.normal.y
+    depth = points.points[0].distance if points.count else 0.0
+    v = _cp.cpBodyGetVelocity(body)
+    vn = v.x * nx + v.y * ny
+    _cp.cpBodySetVelocity(body, (0.5 * (v.x - 2 * vn * nx), 0.5 * (v.y - 2 * vn * ny)))
+    p = _cp.cpBodyGetPosition(body)
+    _cp.cpBodySetPosition(body, (p.x + nx * depth, p.y + ny * depth))
     return depth
 
 
 def _robot_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, scene: PhysicsScene) -> None:
-    scene.robot_hit_obstacle = _push_out(scene.robot, arbiter) < 0  # last call wins, as in the reference
+    scene.robot_hit_obstacle = _push_out(scene.robot._body, arbiter) < 0  # last call wins, as in the reference
 
 
 def _box_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, scene: PhysicsScene) -> None:
-    _push_out(arbiter.shapes[0].body, arbiter)
+    _cp.cpArbiterGetBodies(arbiter._arbiter, scene._body_a, scene._body_b)
+    _push_out(scene._body_a[0], arbiter)
 
 
 class PhysicsScene:
@@ -71,6 +77,7 @@ class PhysicsScene:
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 0.0  # velocity fully removed every step: boxes move only while pushed
         self.robot_hit_obstacle = False
+        self._body_a, self._body_b = _ffi.new("cpBody **"), _ffi.new("cpBody **")  # out-params for the handler
         self.space.on_collision(ROBOT_TYPE, STATIC_TYPE, pre_solve=_robot_wall, data=self)
         self.space.on_collision(BOX_TYPE, STATIC_TYPE, pre_solve=_box_wall, data=self)
         self._add_statics(layout)
@@ -122,11 +129,17 @@ class PhysicsScene:
 
     def box_centers(self) -> np.ndarray:
         """(n, 2) centres of the remaining boxes."""
-        return np.array([tuple(b.position) for b in self.boxes], dtype=float).reshape(-1, 2)
+        return self.box_poses()[:, :2]
 
     def box_poses(self) -> np.ndarray:
-        """(n, 3) x, y, angle of the remaining boxes."""
-        return np.array([(*b.position, b.angle) for b in self.boxes], dtype=float).reshape(-1, 3)
+        """(n, 3) x, y, angle of the remaining boxes (read through the C API: this runs in the step loop)."""
+        get_p, get_a = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
+        out = np.empty((len(self.boxes), 3))
+        for i, b in enumerate(self.boxes):
+            ptr = b._body
+            q = get_p(ptr)
+            out[i] = q.x, q.y, get_a(ptr)
+        return out
 
     def box_vertices(self) -> np.ndarray:
         """(n, 4, 2) world vertices of the remaining boxes (the polygon without its rounding radius)."""
@@ -173,14 +186,14 @@ class PhysicsScene:
         this loop sets no shapes or bodies that the wrappers would need to track.
         Returns the robot pose, the steps taken and whether the main body hit a static obstacle.
         """
-        command, finish = ctl.command, ctl.finish
+        step_on = ctl.finish_then_command
         body, space, dt = self.robot._body, self.space._space, self.config.dt
         set_v, set_w, step = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity, _cp.cpSpaceStep
         get_p, get_a = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
         hit_any = False
         n = 0
+        vx, vy, w = ctl.command(path, heads, st, x, y, th, p)
         while n < max_steps:
-            vx, vy, w = command(path, heads, st, x, y, th, p)
             set_v(body, (vx, vy))
             set_w(body, w)
             step(space, dt)
@@ -189,7 +202,8 @@ class PhysicsScene:
             hit = self.robot_hit_obstacle
             hit_any |= hit
             n += 1
-            if finish(path, heads, st, x0, y0, x, y, th, hit, p) != ctl.RUNNING:
+            status, vx, vy, w = step_on(path, heads, st, x0, y0, x, y, th, hit, p)
+            if status != ctl.RUNNING:
                 break
         return x, y, th, n, hit_any
 
