@@ -1,0 +1,86 @@
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from herd.training.checkpoint import (
+    Checkpointer,
+    CheckpointError,
+    config_differences,
+    load_checkpoint,
+    resolve_checkpoint,
+    rng_state,
+    set_rng_state,
+)
+
+CONFIG = {"trainer": {"lr": 0.01, "progress_bar": True}, "qnet": {"name": "lite"}, "logger": {"backend": "csv"}}
+
+
+class FakeBuffer:
+    def dumps(self, path):
+        path.mkdir()
+        (path / "meta.json").write_text("{}")
+        (path / "prefetch.pkl").write_bytes(b"\x80\x04N.")  # TorchRL writes one; herd must drop it
+
+
+def test_save_writes_numbered_folders_a_last_pointer_and_keeps_the_buffer_in_the_latest_only(tmp_path):
+    ckpt = Checkpointer(tmp_path, keep=2)
+    for step in (10, 20, 30):
+        ckpt.save(step, {"w": torch.full((2,), float(step))}, CONFIG, FakeBuffer())
+    assert sorted(p.name for p in tmp_path.glob("step_*")) == ["step_00000020", "step_00000030"]
+    assert (tmp_path / "last").read_text() == "step_00000030"
+    assert (tmp_path / "step_00000030" / "buffer").is_dir()
+    assert not (tmp_path / "step_00000020" / "buffer").exists()
+    assert not (tmp_path / "step_00000030" / "buffer" / "prefetch.pkl").exists()
+    state, config = load_checkpoint(resolve_checkpoint(tmp_path), expected_config=CONFIG)
+    assert torch.equal(state["w"], torch.full((2,), 30.0)) and config == CONFIG
+
+
+def test_an_unfinished_write_never_becomes_last(tmp_path):
+    ckpt = Checkpointer(tmp_path)
+    ckpt.save(5, {"w": torch.zeros(1)}, CONFIG)
+    (tmp_path / ".tmp_step_00000009").mkdir()  # a save killed half-way
+    assert ckpt.latest().name == "step_00000005"
+
+
+def test_corrupt_state_gives_one_clear_error(tmp_path):
+    folder = Checkpointer(tmp_path).save(1, {"w": torch.zeros(3)}, CONFIG)
+    (folder / "state.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="corrupt"):
+        load_checkpoint(folder)
+
+
+def test_pickled_objects_are_refused(tmp_path):
+    folder = Checkpointer(tmp_path).save(1, {"w": torch.zeros(3)}, CONFIG)
+    torch.save({"w": Path("anything")}, folder / "state.pt")  # an arbitrary class: needs unpickling
+    with pytest.raises(CheckpointError, match="corrupt or not a herd checkpoint"):
+        load_checkpoint(folder)
+
+
+def test_another_config_is_named_in_the_error_but_free_keys_may_change(tmp_path):
+    folder = Checkpointer(tmp_path).save(1, {"w": torch.zeros(1)}, CONFIG)
+    other = json.loads(json.dumps(CONFIG))
+    other["logger"]["backend"] = "none"
+    other["trainer"]["progress_bar"] = False
+    load_checkpoint(folder, expected_config=other)  # logging and the bar do not change the run
+    other["trainer"]["lr"] = 0.1
+    with pytest.raises(CheckpointError, match="trainer.lr: 0.01 -> 0.1"):
+        load_checkpoint(folder, expected_config=other)
+    assert config_differences(CONFIG, CONFIG) == []
+
+
+def test_missing_checkpoint_is_a_clear_error(tmp_path):
+    with pytest.raises(CheckpointError, match="no checkpoint found"):
+        resolve_checkpoint(tmp_path)
+
+
+def test_rng_states_round_trip_through_a_weights_only_file(tmp_path):
+    torch.manual_seed(3)
+    np.random.seed(3)
+    saved = rng_state()
+    torch.save(saved, tmp_path / "rng.pt")
+    want = (torch.rand(3), np.random.rand(3))
+    set_rng_state(torch.load(tmp_path / "rng.pt", weights_only=True))
+    assert torch.equal(torch.rand(3), want[0]) and np.array_equal(np.random.rand(3), want[1])

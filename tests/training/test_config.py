@@ -1,0 +1,71 @@
+"""Every experiment and group composes, with the reference hyperparameters as defaults."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from herd.envs import LAYOUTS
+from herd.training.builders import build_exploration, build_logger, resolve_device
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+
+def _compose(*overrides: str):
+    with initialize_config_dir(version_base="1.3", config_dir=CONF):
+        return compose("config", overrides=list(overrides))
+
+
+def test_defaults_are_the_reference_dqn_hyperparameters():
+    t = _compose().trainer
+    assert (t.batch_size, t.buffer_size, t.learning_starts, t.total_steps) == (32, 10000, 1000, 60000)
+    assert (t.eps_init, t.eps_end, t.eps_steps, t.target_update_every) == (1.0, 0.01, 6000, 1000)
+    assert (t.lr, t.momentum, t.weight_decay, t.grad_clip, t.gamma) == (0.01, 0.9, 1e-4, 10.0, 0.99)
+
+
+def test_sam_experiment_uses_the_summed_progress_and_shortest_paths():
+    cfg = _compose("+experiment=sam", "env=small_columns")
+    assert cfg.name == "sam" and cfg.env.layout == "small_columns" and cfg.env.low_level == "spfa"
+    assert cfg.reward.progress == "sum" and not cfg.reward.step_distance_penalty
+    assert OmegaConf.to_container(cfg, resolve=True)["eval"]["layouts"] == ["small_columns"]
+
+
+def test_herd_experiment_trains_on_mixed_rooms_with_the_herd_reward():
+    cfg = _compose("+experiment=herd")
+    assert cfg.name == "herd" and cfg.env.layout == "large_mixed"
+    assert cfg.reward.progress == "max" and cfg.reward.step_distance_penalty and cfg.reward.step_distance_beta == 8
+    assert list(cfg.eval.layouts) == ["small_empty", "small_columns", "large_columns", "large_divider"]
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("qnet", ["lite", "paper"])
+def test_every_env_and_qnet_composes(layout, qnet):
+    cfg = _compose(f"env={layout}", f"qnet={qnet}")
+    assert cfg.env.layout == layout and cfg.qnet.name == qnet
+
+
+@pytest.mark.parametrize("backend", ["csv", "tensorboard", "wandb", "none"])
+def test_every_logger_composes(backend, tmp_path, monkeypatch):
+    monkeypatch.setenv("WANDB_MODE", "disabled")
+    cfg = _compose(f"logger={backend}")
+    logger = build_logger(cfg, tmp_path)
+    assert (logger is None) == (backend == "none")
+
+
+def test_epsilon_anneals_linearly_after_the_warm_up():
+    from herd.models import make_qnet
+    from herd.training.builders import build_dqn
+
+    cfg = _compose("trainer.eps_steps=100")
+    _, egreedy = build_exploration(cfg, build_dqn(cfg, make_qnet("lite")))
+    assert float(egreedy.eps) == 1.0
+    egreedy.step(50)
+    assert float(egreedy.eps) == pytest.approx(1.0 - 0.5 * 0.99, abs=1e-5)  # float32 steps
+    egreedy.step(100)
+    assert float(egreedy.eps) == pytest.approx(0.01, abs=1e-5)
+
+
+def test_bad_device_is_a_clear_error():
+    with pytest.raises(ValueError, match="device"):
+        resolve_device("tpu")
