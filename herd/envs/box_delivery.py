@@ -116,7 +116,7 @@ class BoxDeliveryEnv(EnvBase):
         )
         return TensorDict(out, batch_size=(), device=self.device)
 
-    # --- rendering ------------------------------------------------------------------------------
+    # --- exact training resume ------------------------------------------------------------------
     def episode_rng_state(self) -> tuple:
         """The world's RandomState at the start of the current episode."""
         return self.world.episode_rng_state
@@ -126,6 +126,7 @@ class BoxDeliveryEnv(EnvBase):
         self._pending_seed = None
         self.world.rng.set_state(rng_state)
 
+    # --- rendering ------------------------------------------------------------------------------
     def render(self) -> np.ndarray:
         """uint8 (H, W, 3) top-down RGB frame of the room, with the path executed by the last step."""
         if self.world.layout is None:
