@@ -24,7 +24,7 @@ $(DEVSTAMP): $(STAMP)
 
 # The main job: a short lite SAM run on small_empty, evaluated against random goals on shared seeds,
 # with a table and one video per policy (about 10 minutes on a 2-core CPU). Run it again to resume.
-RUN_ARGS ?= +experiment=sam env=small_empty name=quickstart trainer.total_steps=8000 \
+RUN_ARGS ?= +experiment=sam env=small_empty name=quickstart trainer.total_steps=15000 \
 	eval.baselines=[random] eval.videos=1
 
 run: $(STAMP)

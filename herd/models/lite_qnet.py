@@ -31,9 +31,9 @@ class LiteQNet(SpatialQNet):
 
     def __init__(
         self,
-        widths: tuple[int, ...] = (32, 32, 64),
+        widths: tuple[int, ...] = (16, 32, 64),
         blocks: tuple[int, ...] = (0, 1, 1),
-        stem: int = 8,
+        stem: int = 4,
         head: str = "shuffle",
         in_channels: int = OBS_CHANNELS,
     ) -> None:
