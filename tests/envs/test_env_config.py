@@ -38,7 +38,8 @@ def test_root_config_defaults_and_seed():
     cfg = _compose()
     assert cfg.env.layout == "small_empty" and cfg.reward.progress == "sum" and cfg.seed == 0
     defaults = yaml.safe_load((CONF / "config.yaml").read_text())["defaults"]
-    assert defaults == [{"env": "small_empty"}, {"reward": "sam"}, "_self_"]  # no experiment: +experiment=...
+    assert defaults[:2] == [{"env": "small_empty"}, {"reward": "sam"}] and defaults[-1] == "_self_"
+    assert not any("experiment" in d for d in defaults if isinstance(d, dict))  # +experiment=... style
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

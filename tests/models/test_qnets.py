@@ -157,8 +157,11 @@ def test_lite_gradients_reach_every_parameter(lite):
 
 
 def test_lite_receptive_field_covers_the_map(lite):
-    assert receptive_field(lite, 48, 48) == 1.0
-    assert receptive_field(lite, 0, 0) > 0.95  # even a corner pixel sees (almost) the whole map
+    assert receptive_field(lite, 48, 48) == 1.0  # the robot's surroundings: the whole map
+    # a corner pixel sees a 64x64 window (the 6x6 level's 3x3 convs reach 2 cells): 44 % of the map
+    assert receptive_field(lite, 0, 0) == pytest.approx(64 * 64 / 96**2, abs=0.01)
+    wide = make_qnet("lite", stem=8, widths=(32, 32, 64))
+    assert receptive_field(wide, 0, 0) == 1.0  # the stem-8 variant's 3x3 level is global
 
 
 def test_lite_is_small():
