@@ -42,7 +42,7 @@ class ControllerConfig:
     turn_step_deg: float = 15.0
     waypoint_moving_threshold: float = 0.6
     waypoint_turning_threshold_deg: float = 10.0
-    not_moving_threshold: float = 0.005
+    not_moving_threshold: float = 0.005  # settling ends when nothing moves more than this per physics step (m)
     step_limit: int = 10000  # physics steps per path, at the reference dt (scaled by 0.002/dt)
     target_speed: float = 0.3
     speed_gain: float = 2.0  # applied velocity = 2 * 0.3 = 0.6 m/s

@@ -19,7 +19,6 @@ from herd.world.planning import Planner
 from herd.world.render import render_frame
 from herd.world.rewards import step_terms
 
-SETTLE_MOTION = 0.005  # m per physics step under which everything counts as still (reference)
 RECHECK_EVERY = 8  # physics steps between tests for leaving contact and going back to free motion
 STOP_REASONS = {ctl.FINISHED: "finished", ctl.COLLISION_STOP: "collision", ctl.STEP_LIMIT: "step_limit"}
 
@@ -97,7 +96,6 @@ class BoxDeliveryWorld:
         self._box_dist = self._box_distances()
         self.inactivity = 0
         self.boxes_total = 0
-        self.steps = 0
         self._done = False
         return self._observe()
 
@@ -125,7 +123,6 @@ class BoxDeliveryWorld:
         n_delivered = len(delivered)
         self.boxes_total += n_delivered
         self.inactivity = 0 if n_delivered else self.inactivity + 1
-        self.steps += 1
         robot_distance = float(st[ctl.DIST])
         turn = (after[2] - before[2] + math.pi) % (2 * math.pi) - math.pi
         terms = step_terms(deltas, n_delivered, robot_distance, turn, hit, self.config.reward)
@@ -229,6 +226,7 @@ class BoxDeliveryWorld:
         scene = self.scene
         clearance, geom = self.cspaces.clearance, self.geom
         limit = max(1, round(self.config.controller.step_limit * ctl.REFERENCE_DT / self.config.physics.dt))
+        still = self.config.controller.not_moving_threshold  # m per physics step (reference 0.005)
         prev = np.vstack([scene.box_centers(), scene.robot_pose[None, :2]])
         for _ in range(limit):
             scene.step()
@@ -241,7 +239,7 @@ class BoxDeliveryWorld:
                         scene.teleport_box(int(i), self.planner.nearest_free_world(centers[i]))
                         centers[i] = scene.boxes[int(i)].position
             now = np.vstack([centers, scene.robot_pose[None, :2]])
-            if np.max(np.hypot(*(now - prev).T)) <= SETTLE_MOTION:
+            if np.max(np.hypot(*(now - prev).T)) <= still:
                 break
             prev = now
 
