@@ -123,3 +123,29 @@ def test_another_config_is_refused_with_a_clear_error(uninterrupted):
     out, _ = proc.communicate(timeout=300)
     assert proc.returncode != 0
     assert "written by another config" in out and "trainer.lr" in out
+
+
+def test_a_joblib_multirun_writes_one_resumable_folder_per_job(tmp_path):
+    cmd = [
+        sys.executable,
+        "-m",
+        "herd.train",
+        "-m",
+        *TINY[:2],
+        "seed=0,1",
+        "trainer.total_steps=10",
+        "trainer.learning_starts=5",
+        "trainer.batch_size=2",
+        "trainer.buffer_size=16",
+        "eval.episodes=0",
+        "env.inactivity_cutoff=4",
+        "logger=none",
+        "trainer.progress_bar=false",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={tmp_path}",
+    ]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+    folders = sorted(p.parent.parent.name for p in tmp_path.glob("sam/*/checkpoints/last"))
+    assert len(folders) == 2 and "seed=0" in folders[0] and "seed=1" in folders[1]
