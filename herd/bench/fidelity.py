@@ -20,12 +20,15 @@ from herd.world.config import NUM_ACTIONS
 from herd.world.world import BoxDeliveryWorld
 
 
-def run(layout: str, dt: float, episodes: int, steps: int, iterations: int, policy_name: str = "greedy") -> dict:
+def run(
+    layout: str, dt: float, episodes: int, steps: int, iterations: int, policy_name: str = "greedy", skip: bool = True
+) -> dict:
     greedy = GreedyPusher()
     boxes, distance, pushes = [], [], []
     start = time.perf_counter()
     for episode in range(episodes):
-        world = BoxDeliveryWorld({"layout": layout, "physics": {"dt": dt, "iterations": iterations}})
+        physics = {"dt": dt, "iterations": iterations, "skip_free_motion": skip}
+        world = BoxDeliveryWorld({"layout": layout, "physics": physics})
         world.reset(seed=episode)
         actions = np.random.default_rng(episode).integers(0, NUM_ACTIONS, size=steps)
         delivered = driven = 0.0
@@ -55,6 +58,7 @@ def run(layout: str, dt: float, episodes: int, steps: int, iterations: int, poli
         "policy": policy_name,
         "dt": dt,
         "iterations": iterations,
+        "skip_free_motion": skip,
         "episodes": episodes,
         "steps": steps,
         "boxes_per_episode": stat(boxes),
@@ -72,6 +76,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=10, help="pymunk solver iterations")
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--steps", type=int, default=40, help="decision steps per episode at most")
+    parser.add_argument("--no-skip", action="store_true", help="physics.skip_free_motion=false (pymunk every step)")
     parser.add_argument("--policy", default="greedy", choices=["greedy", "random"], help="the fixed policy")
     parser.add_argument("--json", action="store_true", help="one JSON line per (layout, dt)")
     args = parser.parse_args()
@@ -79,7 +84,7 @@ def main() -> None:
         parser.error("--episodes and --steps must be positive")
     for layout in args.layout or ["small_empty"]:
         for dt in args.dt:
-            row = run(layout, dt, args.episodes, args.steps, args.iterations, args.policy)
+            row = run(layout, dt, args.episodes, args.steps, args.iterations, args.policy, not args.no_skip)
             if args.json:
                 print(json.dumps(row), flush=True)
             else:

@@ -113,7 +113,7 @@ class BoxDeliveryWorld:
             heads = ctl.path_headings(path)
         before = self.scene.robot_pose
         st, physics_steps, contact_steps, hit = self._follow(path, heads)
-        if contact_steps:
+        if contact_steps:  # nothing moved since the last settle ended with every box still and free
             self._settle()
         after = self.scene.robot_pose
         dist_now = self._box_distances()
