@@ -11,7 +11,7 @@ physics:
   dt: 0.002  # seconds per pymunk step (reference)
   iterations: 10
   reset_settle_steps: 1000  # physics steps of settling after a reset, at the reference dt
-  skip_free_motion: true  # integrate the robot without pymunk while it provably touches nothing
+  skip_free_motion: true  # integrate the robot without pymunk while it touches nothing (experiments/free_motion)
 controller:  # rotate-then-translate path follower (reference §6.2)
   turn_step_deg: 15.0
   waypoint_moving_threshold: 0.6

@@ -31,7 +31,8 @@ class PhysicsConfig:
     dt: float = 0.002  # seconds per physics step (reference: controller dt 0.2 / 100 steps)
     iterations: int = 10
     reset_settle_steps: int = 1000  # 2 s of settling after objects are created
-    # Skip pymunk while the robot provably touches nothing (exact: boxes are quasi-static).
+    # Skip pymunk while the robot provably touches nothing: its path is bit-identical, resting boxes miss
+    # sub-millimetre solver corrections (experiments/free_motion/); false steps pymunk every time.
     skip_free_motion: bool = True
 
 

@@ -142,8 +142,9 @@ def finish_then_command(path, heads, st, x0, y0, x1, y1, th1, hit, p):
 def advance_free(path, heads, st, pose, boxes, statics, p):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 
-    Exact for the reference physics: boxes are quasi-static (damping 0), so a step in which the robot's
-    swept disc stays clear of every box and static obstacle changes nothing but the robot pose.
+    Boxes are quasi-static (damping 0), so a step in which the robot's swept hull stays clear of every box
+    and static obstacle changes only the robot pose (bit-identical to pymunk's update) and the solver's
+    tiny corrections of boxes resting in contact, which are skipped (experiments/free_motion/).
     `boxes` is (n, 3) x, y, angle. Returns the number of steps taken; stops at the first step that needs
     pymunk or ends the path.
     """
