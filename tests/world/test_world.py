@@ -170,3 +170,12 @@ def test_action_path_is_what_step_follows():
     world.reset()
     path = world.action_path(1234)
     assert np.array_equal(world.step(1234).path, path)
+
+
+def test_free_motion_skipping_keeps_the_robot_path_bit_identical():
+    from herd.bench.free_motion import compare
+
+    row = compare("small_columns", episodes=1, steps=5)
+    assert row["steps_compared"] == 5
+    assert row["robot_max_diff_m"]["100"] == 0.0
+    assert row["box_max_diff_m"]["50"] < 1e-6
