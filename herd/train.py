@@ -30,9 +30,10 @@ def main(cfg: DictConfig) -> dict:
         print(f"resuming from {trainer.resumed_from} (step {trainer.frames})")
     result = trainer.run()
     print(json.dumps(result))
-    if result["finished"] and cfg.eval.episodes > 0:
-        baselines = tuple(cfg.eval.get("baselines", []))
-        summary = evaluate(run_dir, baselines=baselines)
+    ev = cfg.eval
+    if result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
+        layouts = [str(layout) for layout in ev.layouts]
+        summary = evaluate(run_dir, layouts, ev.episodes, ev.seed, tuple(ev.get("baselines", [])), videos=ev.videos)
         print(table(summary))
         result["eval"] = summary
     return result
