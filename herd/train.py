@@ -18,10 +18,21 @@ os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
 os.environ.setdefault("WANDB_SILENT", "true")
 
 
+def log_eval(logger, summary: dict, step: int) -> None:
+    """eval/<policy>/<layout>/<metric>_mean|std scalars (boxes, distance, steps, reward) for the loggers."""
+    if logger is None:
+        return
+    for policy, layouts in summary.items():
+        for layout, stats in layouts.items():
+            for key, value in stats.items():
+                logger.log_scalar(f"eval/{policy}/{layout}/{key}", float(value), step=step)
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> dict:
     from herd.evaluate import evaluate
     from herd.evaluation.episodes import table
+    from herd.training.builders import build_logger
     from herd.training.dqn_trainer import DQNTrainer
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -35,6 +46,7 @@ def main(cfg: DictConfig) -> dict:
         layouts = [str(layout) for layout in ev.layouts]
         summary = evaluate(run_dir, layouts, ev.episodes, ev.seed, tuple(ev.get("baselines", [])), videos=ev.videos)
         print(table(summary))
+        log_eval(build_logger(cfg, run_dir), summary, step=result["frames"])
         result["eval"] = summary
     return result
 

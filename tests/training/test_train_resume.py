@@ -83,6 +83,7 @@ def test_run_folder_has_logs_eval_and_a_self_describing_checkpoint(uninterrupted
     assert (folder / "buffer").is_dir() and not (folder / "buffer" / "prefetch.pkl").exists()
     assert set(state) >= {"qnet", "loss", "optimizer", "updater", "egreedy", "counters", "rng"}
     assert list((uninterrupted / "logs").rglob("*.csv")), "no CSV metrics written"
+    assert list((uninterrupted / "logs").rglob("eval/dqn/small_empty/boxes_mean.csv")), "no eval/ metrics logged"
     summary = json.loads((uninterrupted / "eval" / "summary.json").read_text())
     assert summary["dqn"]["small_empty"]["episodes"] == 1
 
