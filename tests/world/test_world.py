@@ -130,14 +130,15 @@ def test_inactivity_cutoff_ends_the_episode():
     assert all(r.robot_distance < 0.05 for r in results)
 
 
+@pytest.mark.parametrize("seed", [11, 12, 13])
 @pytest.mark.parametrize("layout", LAYOUT_NAMES)
-def test_fuzz_random_actions_and_paths_keep_the_world_sane(layout):
-    world = BoxDeliveryWorld({"layout": layout}, seed=11)
+def test_fuzz_random_actions_and_paths_keep_the_world_sane(layout, seed):
+    world = BoxDeliveryWorld({"layout": layout}, seed=seed)
     world.reset()
-    rng = np.random.default_rng(11)
+    rng = np.random.default_rng(seed)
     half = np.array([world.layout.room_length, world.layout.room_width]) / 2
     limit = world.config.controller.step_limit
-    for i in range(14):
+    for i in range(40):
         if i % 2:
             n = int(rng.integers(2, 6))
             pts = rng.uniform(-half - 1, half + 1, size=(n, 2))
