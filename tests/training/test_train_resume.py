@@ -150,3 +150,28 @@ def test_a_joblib_multirun_writes_one_resumable_folder_per_job(tmp_path):
     assert out.returncode == 0, out.stdout + out.stderr
     folders = sorted(p.parent.parent.name for p in tmp_path.glob("sam/*/checkpoints/last"))
     assert len(folders) == 2 and "seed=0" in folders[0] and "seed=1" in folders[1]
+
+
+def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tmp_path):
+    cmd = [
+        sys.executable,
+        "-m",
+        "herd.train",
+        "+experiment=herd",
+        "trainer.total_steps=12",
+        "trainer.learning_starts=6",
+        "trainer.batch_size=2",
+        "trainer.buffer_size=16",
+        "eval.episodes=1",
+        "eval.videos=0",
+        "env.inactivity_cutoff=3",
+        "logger=none",
+        "trainer.progress_bar=false",
+        f"hydra.run.dir={tmp_path}",
+    ]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+    summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
+    assert sorted(summary["dqn"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
+    _, config = load_checkpoint(resolve_checkpoint(tmp_path))
+    assert config["env"]["layout"] == "large_mixed" and config["reward"]["progress"] == "max"
