@@ -126,51 +126,43 @@ def test_another_config_is_refused_with_a_clear_error(uninterrupted):
     assert "written by another config" in out and "trainer.lr" in out
 
 
+MINI = ["trainer.batch_size=2", "trainer.buffer_size=16", "logger=none", "trainer.progress_bar=false"]
+
+
+def _train_to_end(*overrides: str) -> None:
+    """A tiny training run in a subprocess that must succeed."""
+    cmd = [sys.executable, "-m", "herd.train", *overrides, *MINI]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
 def test_a_joblib_multirun_writes_one_resumable_folder_per_job(tmp_path):
-    cmd = [
-        sys.executable,
-        "-m",
-        "herd.train",
+    _train_to_end(
         "-m",
         *TINY[:2],
         "seed=0,1",
         "trainer.total_steps=10",
         "trainer.learning_starts=5",
-        "trainer.batch_size=2",
-        "trainer.buffer_size=16",
         "eval.episodes=0",
         "env.inactivity_cutoff=4",
-        "logger=none",
-        "trainer.progress_bar=false",
         "hydra/launcher=joblib",
         "hydra.launcher.n_jobs=2",
         f"hydra.sweep.dir={tmp_path}",
-    ]
-    out = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
-    assert out.returncode == 0, out.stdout + out.stderr
+    )
     folders = sorted(p.parent.parent.name for p in tmp_path.glob("sam/*/checkpoints/last"))
     assert len(folders) == 2 and "seed=0" in folders[0] and "seed=1" in folders[1]
 
 
 def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tmp_path):
-    cmd = [
-        sys.executable,
-        "-m",
-        "herd.train",
+    _train_to_end(
         "+experiment=herd",
         "trainer.total_steps=12",
         "trainer.learning_starts=6",
-        "trainer.batch_size=2",
-        "trainer.buffer_size=16",
         "eval.episodes=1",
         "eval.videos=0",
         "env.inactivity_cutoff=3",
-        "logger=none",
-        "trainer.progress_bar=false",
         f"hydra.run.dir={tmp_path}",
-    ]
-    out = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
-    assert out.returncode == 0, out.stdout + out.stderr
+    )
     summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
     assert sorted(summary["dqn"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
     _, config = load_checkpoint(resolve_checkpoint(tmp_path))
