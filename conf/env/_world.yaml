@@ -7,11 +7,13 @@ from_pixels: false  # add a `pixels` RGB frame to every observation (for videos)
 inactivity_cutoff: 100  # steps without a delivery that end the episode
 inactivity_is_terminal: true  # reference: such an episode ends with terminated = truncated = true
 ministep_size: 2.5  # metres per discount step: gamma ** (robot_distance / ministep_size)
+action_pose_decimals: 2  # reference: a spatial action is planned from the pose rounded to 2 decimals; null: exact
 physics:
   dt: 0.002  # seconds per pymunk step (reference)
   iterations: 10
   reset_settle_steps: 1000  # physics steps of settling after a reset, at the reference dt
   skip_free_motion: true  # integrate the robot without pymunk while it touches nothing (experiments/free_motion)
+  collision_flag: last  # reference: the value left by the step's last robot-static contact call; any: OR over the path
 controller:  # rotate-then-translate path follower (reference §6.2)
   turn_step_deg: 15.0
   waypoint_moving_threshold: 0.6
@@ -22,4 +24,5 @@ controller:  # rotate-then-translate path follower (reference §6.2)
   speed_gain: 2.0
   turn_gain: 3.0
   control_dt: 0.2
-  wrap_heading_test: true  # fix: wrap the arrival heading test at +-pi
+  wrap_heading_test: true  # fix: wrap the arrival heading test at +-pi (false: the reference's unwrapped difference)
+  stop_rule: main  # main: stop when blocked at a wall; paper: also at any wall contact > 5 cm from the last waypoint

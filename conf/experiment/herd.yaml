@@ -9,5 +9,7 @@ defaults:
 name: herd
 env:
   low_level: spfa
+  controller:
+    stop_rule: main  # the paper-era code left its stricter wall stop off whenever the diffusion low level ran
 eval:
   layouts: [small_empty, small_columns, large_columns, large_divider]

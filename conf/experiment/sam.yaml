@@ -7,5 +7,7 @@ defaults:
 name: sam
 env:
   low_level: spfa
+  controller:
+    stop_rule: paper  # the paper's SAM numbers come from the paper-era code, which stops at wall contact
 eval:
   layouts: ["${env.layout}"]

@@ -99,7 +99,7 @@ class BoxDeliveryEnv(EnvBase):
             dtype=torch.float32,
         ).unsqueeze(-1)  # (9, 1): one storage, one row per key
         flags = torch.tensor([[done], [res.terminated], [res.truncated], [res.collision]])
-        counts = torch.tensor([[res.boxes_delivered], [res.boxes_total]], dtype=torch.int64)
+        counts = torch.tensor([[res.boxes_delivered], [res.boxes_total], [res.teleports]], dtype=torch.int64)
         out = self._obs_dict(res.obs)
         out.update(
             reward=floats[0],
@@ -113,6 +113,7 @@ class BoxDeliveryEnv(EnvBase):
             collision=flags[3],
             boxes_delivered=counts[0],
             boxes_total=counts[1],
+            teleports=counts[2],
         )
         return TensorDict(out, batch_size=(), device=self.device)
 

@@ -13,7 +13,7 @@ STATE_SIZE = 24
 REWARD_TERMS = ("progress", "delivery", "step_distance", "collision", "non_movement")
 # Written by every step; zero at reset so that the observation spec holds at both.
 STEP_FLOAT_KEYS = ("steps_to_next_obs", "robot_distance", "odometry")
-STEP_COUNT_KEYS = ("boxes_delivered", "boxes_total")
+STEP_COUNT_KEYS = ("boxes_delivered", "boxes_total", "teleports")  # teleports: stuck boxes moved out of statics
 STEP_KEYS = (*STEP_FLOAT_KEYS, *STEP_COUNT_KEYS, "collision", "reward_terms")
 # Where a value estimator finds a transition's discount exponent (gamma ** steps): the root copy of
 # steps_to_next_obs belongs to the previous transition, so point TD0 at the "next" one.

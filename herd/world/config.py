@@ -22,6 +22,8 @@ ROBOT_HALF_WIDTH = max(ROBOT_LENGTH, ROBOT_WIDTH) / 2  # 0.46 m
 
 BOX_SIZE = 0.44
 RECEPTACLE_SIZE = 1.5
+COLLISION_FLAGS = ("last", "any")
+STOP_RULES = ("main", "paper")
 
 
 @dataclass
@@ -34,6 +36,15 @@ class PhysicsConfig:
     # Skip pymunk while the robot provably touches nothing: its path is bit-identical, resting boxes miss
     # sub-millimetre solver corrections (experiments/free_motion/); false steps pymunk every time.
     skip_free_motion: bool = True
+    # Which contacts raise the step's collision flag. "last" (reference): cleared at the start of the
+    # step, then every robot-static contact call overwrites it with "penetrating?", settling included, and
+    # the step reports the value left by the last call. "any": true if the main body penetrated a static
+    # obstacle at any physics step of path following (herd's earlier rule; flags about twice as often).
+    collision_flag: str = "last"
+
+    def __post_init__(self) -> None:
+        if self.collision_flag not in COLLISION_FLAGS:
+            raise ValueError(f"physics.collision_flag must be one of {COLLISION_FLAGS}, got {self.collision_flag!r}")
 
 
 @dataclass
@@ -49,7 +60,18 @@ class ControllerConfig:
     speed_gain: float = 2.0  # applied velocity = 2 * 0.3 = 0.6 m/s
     turn_gain: float = 3.0  # applied omega = 3 * wrap(err) / 0.2
     control_dt: float = 0.2
-    wrap_heading_test: bool = True  # fix (DESIGN.md): wrap the arrival heading test at +-pi
+    # fix (DESIGN.md): wrap the arrival heading test at +-pi; false is the reference's test (the heading is
+    # wrapped into [-pi, pi), the difference to the waypoint heading is not)
+    wrap_heading_test: bool = True
+    # "main": stop when the robot is blocked (moved < 1 mm in a physics step after turning) while its main
+    # body touches a static obstacle (reference main). "paper": also stop at any such contact more than
+    # 5 cm from the previous waypoint (the paper-era code's rule whenever the diffusion low level is off;
+    # the paper's SAM and no-diffusion numbers were produced with it).
+    stop_rule: str = "main"
+
+    def __post_init__(self) -> None:
+        if self.stop_rule not in STOP_RULES:
+            raise ValueError(f"controller.stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
 
 
 @dataclass
@@ -81,6 +103,9 @@ class WorldConfig:
     # DQN target); false reports it as a plain truncation.
     inactivity_is_terminal: bool = True
     ministep_size: float = 2.5
+    # The reference's policies read the robot pose rounded to this many decimals (`info`) and plan the
+    # spatial action's path from it; None plans from the exact pose.
+    action_pose_decimals: int | None = 2
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)

@@ -25,25 +25,43 @@ STATIC_MARGIN = 0.03  # static rounding radius 0.02 + 1 cm of slack in the free-
 CONTACT_MARGIN = 0.05  # both rounding radii (0.02 each) + 1 cm of slack between robot and box (m)
 
 
+# Slots of the packed follower constants (`controller_params`): numba functions take one float64 array.
+(
+    P_DT,
+    P_TURN_STEP,
+    P_MOVE_THRESHOLD,
+    P_TURN_THRESHOLD,
+    P_STUCK_MOVE,
+    P_SPEED,
+    P_TURN_GAIN,
+    P_CONTROL_DT,
+    P_WRAP_HEADING,
+    P_STEP_LIMIT,
+    P_ROBOT_BOUND,
+    P_BOX_BOUND,
+    P_PAPER_STOP,
+) = range(13)
+PAPER_STOP_DISTANCE = 0.05  # paper-era rule: a hit more than this far from the previous waypoint stops (m)
+
+
 def controller_params(cfg: ControllerConfig, dt: float, robot_bound: float, box_bound: float) -> np.ndarray:
     """Pack the follower constants; thresholds defined per reference physics step scale with dt."""
     scale = dt / REFERENCE_DT
-    return np.array(
-        [
-            dt,
-            math.radians(cfg.turn_step_deg),
-            cfg.waypoint_moving_threshold,
-            math.radians(cfg.waypoint_turning_threshold_deg),
-            0.001 * scale,  # collision stop: moved less than this in one physics step
-            cfg.speed_gain * cfg.target_speed,
-            cfg.turn_gain,
-            cfg.control_dt,
-            1.0 if cfg.wrap_heading_test else 0.0,
-            max(1, round(cfg.step_limit / scale)),
-            robot_bound,
-            box_bound,
-        ]
-    )
+    p = np.zeros(13)
+    p[P_DT] = dt
+    p[P_TURN_STEP] = math.radians(cfg.turn_step_deg)
+    p[P_MOVE_THRESHOLD] = cfg.waypoint_moving_threshold
+    p[P_TURN_THRESHOLD] = math.radians(cfg.waypoint_turning_threshold_deg)
+    p[P_STUCK_MOVE] = 0.001 * scale  # collision stop: moved less than this in one physics step
+    p[P_SPEED] = cfg.speed_gain * cfg.target_speed
+    p[P_TURN_GAIN] = cfg.turn_gain
+    p[P_CONTROL_DT] = cfg.control_dt
+    p[P_WRAP_HEADING] = 1.0 if cfg.wrap_heading_test else 0.0
+    p[P_STEP_LIMIT] = max(1, round(cfg.step_limit / scale))
+    p[P_ROBOT_BOUND] = robot_bound
+    p[P_BOX_BOUND] = box_bound
+    p[P_PAPER_STOP] = 1.0 if cfg.stop_rule == "paper" else 0.0
+    return p
 
 
 def new_state() -> np.ndarray:
@@ -79,7 +97,7 @@ def command(path, heads, st, x, y, th, p):
     k = int(st[K])
     hd = _wrap(th - heads[k])
     done = st[DONE_TURNING] > 0
-    turning = (not done) and abs(hd) > p[1] and abs(hd - st[HD_PREV]) > 0.001
+    turning = (not done) and abs(hd) > p[P_TURN_STEP] and abs(hd - st[HD_PREV]) > 0.001
     if not turning:
         done = True
     tx, ty = path[k, 0], path[k, 1]
@@ -87,11 +105,11 @@ def command(path, heads, st, x, y, th, p):
         ax, ay = path[k - 1, 0], path[k - 1, 1]
         if (ax - x) ** 2 + (ay - y) ** 2 < (tx - x) ** 2 + (ty - y) ** 2:
             tx, ty = ax, ay
-    omega = _wrap(math.atan2(ty - y, tx - x) - th) / p[7]
-    speed = 0.0 if turning else p[5]
+    omega = _wrap(math.atan2(ty - y, tx - x) - th) / p[P_CONTROL_DT]
+    speed = 0.0 if turning else p[P_SPEED]
     st[NEW_DONE] = 1.0 if done else 0.0
     st[NEW_HD] = hd
-    return speed * math.cos(th), speed * math.sin(th), p[6] * omega
+    return speed * math.cos(th), speed * math.sin(th), p[P_TURN_GAIN] * omega
 
 
 @njit(cache=True)
@@ -104,15 +122,16 @@ def finish(path, heads, st, x0, y0, x1, y1, th1, hit, p):
     st[ODO] += moved
     k = int(st[K])
     px, py = path[k - 1, 0], path[k - 1, 1]
-    if moved < p[4] and st[DONE_TURNING] > 0 and hit:
-        st[DIST] += math.hypot(px - x1, py - y1)
+    from_prev = math.hypot(px - x1, py - y1)
+    stuck = moved < p[P_STUCK_MOVE] and st[DONE_TURNING] > 0
+    if hit and (stuck or (p[P_PAPER_STOP] > 0 and from_prev > PAPER_STOP_DISTANCE)):
+        st[DIST] += from_prev
         st[STATUS] = COLLISION_STOP
         return COLLISION_STOP
-    dh = th1 - heads[k]
-    if p[8] > 0:
-        dh = _wrap(dh)
-    if math.hypot(path[k, 0] - x1, path[k, 1] - y1) < p[2] and abs(dh) < p[3]:
-        st[DIST] += math.hypot(px - x1, py - y1)
+    # reference: the heading is wrapped into [-pi, pi) and the difference is not; the fix wraps the difference
+    dh = _wrap(th1 - heads[k]) if p[P_WRAP_HEADING] > 0 else _wrap(th1) - heads[k]
+    if math.hypot(path[k, 0] - x1, path[k, 1] - y1) < p[P_MOVE_THRESHOLD] and abs(dh) < p[P_TURN_THRESHOLD]:
+        st[DIST] += from_prev
         if k + 1 >= path.shape[0]:
             st[STATUS] = FINISHED
             return FINISHED
@@ -122,7 +141,7 @@ def finish(path, heads, st, x0, y0, x1, y1, th1, hit, p):
         st[FIRST] = 1.0
     else:
         st[FIRST] = 0.0
-    if st[STEPS] >= p[9]:
+    if st[STEPS] >= p[P_STEP_LIMIT]:
         st[STATUS] = STEP_LIMIT
         return STEP_LIMIT
     return RUNNING
@@ -139,24 +158,25 @@ def finish_then_command(path, heads, st, x0, y0, x1, y1, th1, hit, p):
 
 
 @njit(cache=True)
-def advance_free(path, heads, st, pose, boxes, statics, p):
+def advance_free(path, heads, st, pose, boxes, statics, p, hit=False):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 
     Boxes are quasi-static (damping 0), so a step in which the robot's swept hull stays clear of every box
     and static obstacle changes only the robot pose (bit-identical to pymunk's update) and the solver's
     tiny corrections of boxes resting in contact, which are skipped (experiments/free_motion/).
-    `boxes` is (n, 3) x, y, angle. Returns the number of steps taken; stops at the first step that needs
-    pymunk or ends the path.
+    `boxes` is (n, 3) x, y, angle; `hit` is the collision flag as the last contact left it (no contact
+    call runs in free motion, so it stays as it was, as in the reference). Returns the number of steps
+    taken; stops at the first step that needs pymunk or ends the path.
     """
-    dt = p[0]
+    dt = p[P_DT]
     n = 0
     while st[STATUS] == RUNNING:
         x, y, th = pose[0], pose[1], pose[2]
         vx, vy, w = command(path, heads, st, x, y, th, p)
-        sweep = (math.hypot(vx, vy) + abs(w) * p[10]) * dt
-        if static_distance(x, y, statics) <= p[10] + sweep + STATIC_MARGIN:
+        sweep = (math.hypot(vx, vy) + abs(w) * p[P_ROBOT_BOUND]) * dt
+        if static_distance(x, y, statics) <= p[P_ROBOT_BOUND] + sweep + STATIC_MARGIN:
             return n
-        reach = p[10] + p[11] + sweep + CONTACT_MARGIN
+        reach = p[P_ROBOT_BOUND] + p[P_BOX_BOUND] + sweep + CONTACT_MARGIN
         for b in range(boxes.shape[0]):
             # inside the bounding discs, decide on the exact robot hull and box square
             near = (boxes[b, 0] - x) ** 2 + (boxes[b, 1] - y) ** 2 <= reach * reach
@@ -166,6 +186,6 @@ def advance_free(path, heads, st, pose, boxes, statics, p):
         pose[0] = x + vx * dt
         pose[1] = y + vy * dt
         pose[2] = th + w * dt
-        finish(path, heads, st, x, y, pose[0], pose[1], pose[2], False, p)
+        finish(path, heads, st, x, y, pose[0], pose[1], pose[2], hit, p)
         n += 1
     return n

@@ -22,7 +22,9 @@ from herd.world.layout import Layout
 
 # Collision types of the reference; wheels and bumper keep type 0 so they push without flagging collisions.
 ROBOT_TYPE, BOX_TYPE, STATIC_TYPE = 1, 2, 3
-STATIC_CATEGORY = 0b10
+# Query categories only (every mask stays "all", so they change no collision): a point query with the
+# static mask must not find the box's own shape or the robot.
+STATIC_CATEGORY, BOX_CATEGORY, ROBOT_CATEGORY = 0b10, 0b100, 0b1000
 SHAPE_RADIUS = 0.02  # rounding radius of boxes, corner fillets, wheels and bumper
 BOX_HALF = BOX_SIZE / 2
 # Bounding radii (body origin to farthest shape point) for the free-motion test.
@@ -103,10 +105,12 @@ class PhysicsScene:
         main = pymunk.Poly(body, ROBOT_MAIN_POLY)
         main.mass, main.elasticity, main.friction = 10.0, 0.01, 1.0
         main.collision_type = ROBOT_TYPE
+        main.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY)
         shapes = [main]
         for verts in [list(ROBOT_BUMPER_POLY), *_wheel_polys()]:
             part = pymunk.Poly(body, verts, radius=SHAPE_RADIUS)
             part.mass, part.elasticity = 1.0, 0.01  # friction stays pymunk's default 0, as in the reference
+            part.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY)
             shapes.append(part)
         self.robot_main = main
         self.space.add(body, *shapes)
@@ -117,6 +121,7 @@ class PhysicsScene:
         shape = pymunk.Poly.create_box(body, (BOX_SIZE, BOX_SIZE), radius=SHAPE_RADIUS)
         shape.density, shape.elasticity, shape.friction = 0.001, 0.01, 1.0
         shape.collision_type = BOX_TYPE
+        shape.filter = pymunk.ShapeFilter(categories=BOX_CATEGORY)
         body.position = (float(center[0]), float(center[1]))  # axis-aligned: the drawn heading is unused
         self.space.add(body, shape)
         return body

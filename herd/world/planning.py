@@ -186,6 +186,10 @@ class Planner:
         nearest = self.cspaces.nearest_free_thin if thin else self.cspaces.nearest_free
         return int(nearest[0, ij[0], ij[1]]), int(nearest[1, ij[0], ij[1]])
 
+    def snap_source(self, xy: np.ndarray) -> tuple[int, int]:
+        """The c-space pixel a path or field from world point `xy` starts at."""
+        return self._snap_pixel(self._pixel(_xy(xy, "source")))
+
     def snap(self, ij: np.ndarray, thin: bool = False) -> np.ndarray:
         """(..., 2) pixels -> nearest free pixel of the c-space (thin: of `free_thin`)."""
         ij = np.asarray(ij, dtype=np.int64)

@@ -42,6 +42,9 @@ class StepResult:
     physics_steps: int = 0
     contact_steps: int = 0
     stop_reason: str = "finished"  # how path following ended: finished | collision | step_limit
+    teleports: int = 0  # boxes moved out of a static obstacle while settling (reference: a few per 1,000 steps)
+    box_displacement: float = 0.0  # sum over boxes of centre displacement (m), delivered ones before removal
+    max_box_displacement: float = 0.0  # the largest single box displacement (m)
 
 
 def check_path(path: np.ndarray) -> np.ndarray:
@@ -112,10 +115,15 @@ class BoxDeliveryWorld:
             path = check_path(path)
             heads = ctl.path_headings(path)
         before = self.scene.robot_pose
-        st, physics_steps, contact_steps, hit = self._follow(path, heads)
+        boxes_before = self.scene.box_centers()
+        st, physics_steps, contact_steps, hit_any = self._follow(path, heads)
+        teleports = 0
         if contact_steps:  # nothing moved since the last settle ended with every box still and free
-            self._settle()
+            teleports = self._settle()
+        # "last": the value the step's last robot-static contact call left (reference); "any": herd's OR
+        hit = hit_any if self.config.physics.collision_flag == "any" else bool(self.scene.robot_hit_obstacle)
         after = self.scene.robot_pose
+        box_moves = np.hypot(*(self.scene.box_centers() - boxes_before).T)
         dist_now = self._box_distances()
         deltas = self._box_dist - dist_now
         delivered = self._deliver()
@@ -147,22 +155,36 @@ class BoxDeliveryWorld:
             physics_steps=physics_steps,
             contact_steps=contact_steps,
             stop_reason=STOP_REASONS[int(st[ctl.STATUS])],
+            teleports=teleports,
+            box_displacement=float(box_moves.sum()),
+            max_box_displacement=float(box_moves.max(initial=0.0)),
         )
 
     # --- planning helpers (also used by the hierarchical policy) ------------------------------
     def goal_from_action(self, action: int) -> np.ndarray:
-        return action_to_goal(action, self.scene.robot_pose, self.layout.room_length, self.layout.room_width)
+        """The goal of a spatial action: its pixel mapped from the action pose and clipped to the room."""
+        return action_to_goal(action, self.action_pose(), self.layout.room_length, self.layout.room_width)
 
-    def plan_path(self, goal: np.ndarray) -> np.ndarray:
-        """Shortest path from the robot to `goal`, reusing the robot's distance field of this step."""
-        return self.planner.shortest_path(self.scene.robot_pose[:2], goal, True, field=self._robot_field)
+    def plan_path(self, goal: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+        """Shortest path from `start` (default: the robot) to `goal`, reusing this step's robot field."""
+        start = self.scene.robot_pose[:2] if start is None else np.asarray(start, dtype=np.float64)
+        field = self._robot_field
+        if tuple(field.source) != self.planner.snap_source(start):  # a rounded start in another pixel
+            field = None
+        return self.planner.shortest_path(start, goal, True, field=field)
 
     def action_path(self, action: int) -> np.ndarray:
         """The waypoints `step(action)` would follow now (shortest path with the last-segment fix)."""
         return self._action_route(action)[0]
 
+    def action_pose(self) -> np.ndarray:
+        """The pose a spatial action is planned from: the robot's, rounded as the reference's policy reads it."""
+        pose = self.scene.robot_pose
+        decimals = self.config.action_pose_decimals
+        return pose if decimals is None else np.round(pose, decimals)
+
     def _action_route(self, action: int) -> tuple[np.ndarray, np.ndarray]:
-        path = self.plan_path(self.goal_from_action(check_action(action)))
+        path = self.plan_path(self.goal_from_action(check_action(action)), start=self.action_pose()[:2])
         heads = ctl.path_headings(path)  # before the fix: the final heading keeps the original segment's
         ctl.fix_last_segment(path, heads, ROBOT_RADIUS)
         return path, heads
@@ -206,7 +228,8 @@ class BoxDeliveryWorld:
         while st[ctl.STATUS] == ctl.RUNNING:
             if skip:
                 pose[:] = x, y, th
-                n = ctl.advance_free(path, heads, st, pose, scene.box_poses(), self._statics, p)
+                hit = scene.robot_hit_obstacle  # stays as the last contact left it: no contact runs here
+                n = ctl.advance_free(path, heads, st, pose, scene.box_poses(), self._statics, p, hit)
                 # back off the (costly) re-test while contact persists
                 chunk = RECHECK_EVERY if n else min(8 * RECHECK_EVERY, 2 * chunk)
                 if n:
@@ -215,19 +238,23 @@ class BoxDeliveryWorld:
                     scene.set_robot_pose(x, y, th)
                 if st[ctl.STATUS] != ctl.RUNNING:
                     break
-            x, y, th, n, hit = scene.follow(path, heads, st, p, x, y, th, chunk if skip else int(p[9]))
+            x, y, th, n, hit = scene.follow(path, heads, st, p, x, y, th, chunk if skip else int(p[ctl.P_STEP_LIMIT]))
             contact += n
             hit_any |= hit
         scene.set_robot_velocity(0.0, 0.0, 0.0)
         return st, steps + contact, contact, hit_any
 
-    def _settle(self) -> None:
-        """Step until everything is still, moving boxes stuck in static obstacles to free space."""
+    def _settle(self) -> int:
+        """Step until everything is still, moving boxes stuck in static obstacles to free space.
+
+        Returns the number of such moves (one box moved at two physics steps counts twice).
+        """
         scene = self.scene
         clearance, geom = self.cspaces.clearance, self.geom
         limit = max(1, round(self.config.controller.step_limit * ctl.REFERENCE_DT / self.config.physics.dt))
         still = self.config.controller.not_moving_threshold  # m per physics step (reference 0.005)
         prev = np.vstack([scene.box_centers(), scene.robot_pose[None, :2]])
+        teleports = 0
         for _ in range(limit):
             scene.step()
             centers = scene.box_centers()
@@ -238,10 +265,12 @@ class BoxDeliveryWorld:
                     if scene.box_in_static(int(i)):
                         scene.teleport_box(int(i), self.planner.nearest_free_world(centers[i]))
                         centers[i] = scene.boxes[int(i)].position
+                        teleports += 1
             now = np.vstack([centers, scene.robot_pose[None, :2]])
             if np.max(np.hypot(*(now - prev).T)) <= still:
                 break
             prev = now
+        return teleports
 
     def _box_distances(self) -> np.ndarray:
         return np.array([self.planner.receptacle_distance(c) for c in self.scene.box_centers()])

@@ -19,6 +19,7 @@ OUTPUTS = {
     "odometry": ((1,), torch.float32),
     "boxes_delivered": ((1,), torch.int64),
     "boxes_total": ((1,), torch.int64),
+    "teleports": ((1,), torch.int64),
     "collision": ((1,), torch.bool),
     **{("reward_terms", k): ((1,), torch.float32) for k in REWARD_TERMS},
     "done": ((1,), torch.bool),

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from herd.world import BoxDeliveryWorld, WorldConfig
-from herd.world.clearance import static_distance
 from herd.world.layout import LAYOUT_NAMES
 
 
@@ -138,6 +137,7 @@ def test_fuzz_random_actions_and_paths_keep_the_world_sane(layout, seed):
     rng = np.random.default_rng(seed)
     half = np.array([world.layout.room_length, world.layout.room_width]) / 2
     limit = world.config.controller.step_limit
+    teleports = 0
     for i in range(40):
         if i % 2:
             n = int(rng.integers(2, 6))
@@ -152,18 +152,13 @@ def test_fuzz_random_actions_and_paths_keep_the_world_sane(layout, seed):
         boxes = world.scene.box_centers()
         assert np.all(np.abs(boxes) <= half + 0.05), "box left the room"
         for b in range(len(boxes)):
-            assert not world.scene.box_in_static(b) or _depth_ok(world, b), "box inside a static obstacle"
+            assert not world.scene.box_in_static(b), "box left inside a static obstacle after settling"
+        teleports += r.teleports
         if r.terminated or r.truncated:
             world.reset()
             half = np.array([world.layout.room_length, world.layout.room_width]) / 2
-
-
-def _depth_ok(world, b: int, tol: float = 0.03) -> bool:
-    """A vertex may touch a static obstacle within a small penetration tolerance."""
-    verts = world.scene.box_vertices()[b]
-    centre = verts.mean(axis=0)
-    inner = centre + (verts - centre) * (1 - tol / 0.31)
-    return all(static_distance(v[0], v[1], world._statics) > 0 for v in inner)
+    # the reference moves a stuck box a few times per 1,000 steps; the old check moved ~20 per 40 steps
+    assert teleports <= 4
 
 
 def test_action_path_is_what_step_follows():
