@@ -23,11 +23,11 @@ from herd.world.config import NUM_ACTIONS
 IMPLS = ("world", "env", "parallel")
 
 
-def bench_world(layout: str, steps: int, seed: int, physics_dt: float | None) -> dict:
+def bench_world(layout: str, steps: int, seed: int, physics: dict) -> dict:
     """N random actions through world.step, resetting when an episode ends."""
     from herd.envs import resolve_env_config
 
-    cfg, _, _ = resolve_env_config(layout, **_physics(physics_dt))
+    cfg, _, _ = resolve_env_config(layout, **_overrides(physics))
     world = BoxDeliveryWorld(cfg)
     world.reset(seed)
     actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=steps)
@@ -38,16 +38,16 @@ def bench_world(layout: str, steps: int, seed: int, physics_dt: float | None) ->
         if res.terminated or res.truncated:
             ended += 1
             world.reset()
-    return _record(layout, "world", 1, steps, time.perf_counter() - start, ended, cfg.physics.dt)
+    return _record(layout, "world", 1, steps, time.perf_counter() - start, ended, cfg.physics)
 
 
-def bench_env(layout: str, steps: int, seed: int, physics_dt: float | None) -> dict:
+def bench_env(layout: str, steps: int, seed: int, physics: dict) -> dict:
     """The same N actions through BoxDeliveryEnv.step_and_maybe_reset (what a collector calls)."""
     import torch
 
     from herd.envs import make_env
 
-    env = make_env(layout, seed=seed, **_physics(physics_dt))
+    env = make_env(layout, seed=seed, **_overrides(physics))
     td = env.reset()
     actions = torch.from_numpy(np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=steps))
     ended = 0
@@ -56,18 +56,18 @@ def bench_env(layout: str, steps: int, seed: int, physics_dt: float | None) -> d
         td["action"] = a
         out, td = env.step_and_maybe_reset(td)
         ended += int(out["next", "done"])
-    return _record(layout, "env", 1, steps, time.perf_counter() - start, ended, env.world.config.physics.dt)
+    return _record(layout, "env", 1, steps, time.perf_counter() - start, ended, env.world.config.physics)
 
 
 def bench_parallel(
-    layout: str, steps: int, seed: int, physics_dt: float | None, workers: int, start_method: str
+    layout: str, steps: int, seed: int, physics: dict, workers: int, start_method: str
 ) -> dict:
     """ParallelEnv of K workers; `steps` counts env steps over all workers (steps // K batched steps)."""
     import torch
 
     from herd.envs import make_parallel_env, resolve_env_config
 
-    env = make_parallel_env(workers, layout, seed=seed, mp_start_method=start_method, **_physics(physics_dt))
+    env = make_parallel_env(workers, layout, seed=seed, mp_start_method=start_method, **_overrides(physics))
     try:
         td = env.reset()
         rounds = max(1, steps // workers)
@@ -81,15 +81,15 @@ def bench_parallel(
         seconds = time.perf_counter() - start
     finally:
         env.close()
-    dt = resolve_env_config(layout, **_physics(physics_dt))[0].physics.dt
-    return _record(layout, "parallel", workers, rounds * workers, seconds, ended, dt)
+    cfg = resolve_env_config(layout, **_overrides(physics))[0].physics
+    return _record(layout, "parallel", workers, rounds * workers, seconds, ended, cfg)
 
 
-def _physics(physics_dt: float | None) -> dict:
-    return {} if physics_dt is None else {"physics": {"dt": physics_dt}}
+def _overrides(physics: dict) -> dict:
+    return {"physics": physics} if physics else {}
 
 
-def _record(layout: str, impl: str, workers: int, steps: int, seconds: float, ended: int, dt: float) -> dict:
+def _record(layout: str, impl: str, workers: int, steps: int, seconds: float, ended: int, cfg) -> dict:
     return {
         "layout": layout,
         "impl": impl,
@@ -98,15 +98,16 @@ def _record(layout: str, impl: str, workers: int, steps: int, seconds: float, en
         "seconds": round(seconds, 4),
         "steps_per_s": round(steps / seconds, 2) if seconds > 0 else None,
         "episodes_ended": ended,
-        "physics_dt": dt,
+        "physics_dt": cfg.dt,
+        "skip_free_motion": cfg.skip_free_motion,
     }
 
 
-def _warm_up(physics_dt: float | None) -> None:
+def _warm_up(physics: dict) -> None:
     """Load the compiled (numba) code once so that no impl pays for it inside its timing."""
     from herd.envs import resolve_env_config
 
-    world = BoxDeliveryWorld(resolve_env_config("small_columns", **_physics(physics_dt))[0])
+    world = BoxDeliveryWorld(resolve_env_config("small_columns", **_overrides(physics))[0])
     world.reset(0)
     for a in (0, 4700, 9215):
         world.step(action=a)
@@ -122,6 +123,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--impl", action="append", choices=IMPLS, help="repeatable; default: world and env")
     p.add_argument("--workers", type=int, default=2, help="ParallelEnv workers (impl parallel)")
     p.add_argument("--physics-dt", type=float, default=None, help="WorldConfig.physics.dt in seconds")
+    p.add_argument("--no-skip", action="store_true", help="physics.skip_free_motion=false: pymunk every step")
     p.add_argument("--mp-start-method", default="fork", choices=("fork", "spawn", "forkserver"))
     p.add_argument("--json", action="store_true", help="one JSON object per line")
     args = p.parse_args(argv)
@@ -137,22 +139,25 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.physics_dt is not None and not args.physics_dt > 0:
         p.error(f"--physics-dt must be a positive number of seconds, got {args.physics_dt}")
     args.impl = args.impl or ["world", "env"]
+    args.physics = {} if args.physics_dt is None else {"dt": args.physics_dt}
+    if args.no_skip:
+        args.physics["skip_free_motion"] = False
     return args
 
 
 def main(argv: Sequence[str] | None = None) -> list[dict]:
     args = parse_args(argv)
-    _warm_up(args.physics_dt)
+    _warm_up(args.physics)
     records = []
     for layout in args.layout:
         by_impl = {}
         for impl in args.impl:
             if impl == "world":
-                rec = bench_world(layout, args.steps, args.seed, args.physics_dt)
+                rec = bench_world(layout, args.steps, args.seed, args.physics)
             elif impl == "env":
-                rec = bench_env(layout, args.steps, args.seed, args.physics_dt)
+                rec = bench_env(layout, args.steps, args.seed, args.physics)
             else:
-                rec = bench_parallel(layout, args.steps, args.seed, args.physics_dt, args.workers, args.mp_start_method)
+                rec = bench_parallel(layout, args.steps, args.seed, args.physics, args.workers, args.mp_start_method)
             by_impl[impl] = rec
         if "world" in by_impl and "env" in by_impl:
             ratio = by_impl["env"]["seconds"] / by_impl["world"]["seconds"]
@@ -168,7 +173,7 @@ def _human(rec: dict) -> str:
     return (
         f"{rec['layout']:14s} {rec['impl']:8s} x{rec['workers']}: {rec['steps']} steps in "
         f"{rec['seconds']:.2f} s = {rec['steps_per_s']:.1f} steps/s, {rec['episodes_ended']} episodes ended, "
-        f"dt {rec['physics_dt']}{extra}"
+        f"dt {rec['physics_dt']}{'' if rec['skip_free_motion'] else ', no skip'}{extra}"
     )
 
 

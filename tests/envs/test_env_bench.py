@@ -31,3 +31,9 @@ def test_arguments(capsys):
         with pytest.raises(SystemExit):
             bench.parse_args(bad)
     assert "unknown layout" in capsys.readouterr().err
+
+
+def test_no_skip_steps_pymunk_every_step(capsys):
+    records = bench.main(["--steps", "3", "--json", "--impl", "world", "--no-skip"])
+    assert records[0]["skip_free_motion"] is False
+    assert bench.main(["--steps", "3", "--json", "--impl", "world"])[0]["skip_free_motion"] is True
