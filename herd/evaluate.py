@@ -46,7 +46,7 @@ def evaluate(
         folder = resolve_checkpoint(checkpoint)
         actor, config = checkpoint_policy(folder)
         policies["dqn"] = actor
-        out_dir = out_dir or folder.parent.parent / "eval"
+        out_dir = out_dir or folder.parent.parent / ("eval_best" if folder.name == "best" else "eval")
     if config is None:
         raise ValueError("evaluate needs a checkpoint or a config")
     ev = config.get("eval", {})
@@ -69,13 +69,13 @@ def evaluate(
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("checkpoint", help="a run folder, its checkpoints/ folder, or a step_* folder")
+    parser.add_argument("checkpoint", help="a run folder, its checkpoints/ folder, a step_* or the best folder")
     parser.add_argument("--layout", action="append", help="repeatable; default: the run's eval.layouts")
     parser.add_argument("--episodes", type=int, help="per layout (default: the run's eval.episodes, 20)")
     parser.add_argument("--seed", type=int, help="evaluation stream seed (default: the run's eval.seed, 1)")
     parser.add_argument("--baseline", action="append", default=[], help="also evaluate: random")
     parser.add_argument("--videos", type=int, help="episodes per layout and policy written as GIF")
-    parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval)")
+    parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval, <run>/eval_best for best)")
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")

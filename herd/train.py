@@ -1,7 +1,8 @@
 """Train the spatial-action-map Double DQN (`python -m herd.train +experiment=sam env=small_empty`).
 
 The run folder (runs/<name>/<overrides>) is deterministic, so running the same command again resumes
-from its last checkpoint; at the end the greedy policy is evaluated on `eval.layouts`.
+from its last checkpoint; at the end the greedy policy of `last` is evaluated on `eval.layouts` (`eval/`),
+and so is `checkpoints/best` (`eval_best/`), the best periodic evaluation, on the same test seeds.
 """
 
 from __future__ import annotations
@@ -18,14 +19,14 @@ os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
 os.environ.setdefault("WANDB_SILENT", "true")
 
 
-def log_eval(logger, summary: dict, step: int) -> None:
-    """eval/<policy>/<layout>/<metric>_mean|std scalars (boxes, distance, steps, reward) for the loggers."""
+def log_eval(logger, summary: dict, step: int, prefix: str = "eval") -> None:
+    """<prefix>/<policy>/<layout>/<metric>_mean|std scalars (boxes, distance, steps, reward) for the loggers."""
     if logger is None:
         return
     for policy, layouts in summary.items():
         for layout, stats in layouts.items():
             for key, value in stats.items():
-                logger.log_scalar(f"eval/{policy}/{layout}/{key}", float(value), step=step)
+                logger.log_scalar(f"{prefix}/{policy}/{layout}/{key}", float(value), step=step)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -33,6 +34,7 @@ def main(cfg: DictConfig) -> dict:
     from herd.evaluate import evaluate
     from herd.evaluation.episodes import table
     from herd.training.builders import build_logger
+    from herd.training.checkpoint import Checkpointer
     from herd.training.dqn_trainer import DQNTrainer
 
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -44,10 +46,20 @@ def main(cfg: DictConfig) -> dict:
     ev = cfg.eval
     if result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
         layouts = [str(layout) for layout in ev.layouts]
+        logger = build_logger(cfg, run_dir)
         summary = evaluate(run_dir, layouts, ev.episodes, ev.seed, tuple(ev.get("baselines", [])), videos=ev.videos)
+        print(f"test episodes (eval.seed={ev.seed}), last checkpoint (step {result['frames']}):")
         print(table(summary))
-        log_eval(build_logger(cfg, run_dir), summary, step=result["frames"])
+        log_eval(logger, summary, step=result["frames"])
         result["eval"] = summary
+        best = Checkpointer(run_dir / "checkpoints").best()
+        if best is not None:  # baselines are left out: their episodes are the ones in the table above
+            step = json.loads((best / "score.json").read_text())["step"]
+            summary = evaluate(best, layouts, ev.episodes, ev.seed, out_dir=run_dir / "eval_best", videos=ev.videos)
+            print(f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on trainer.eval_seed):")
+            print(table(summary))
+            log_eval(logger, summary, step=result["frames"], prefix="eval_best")
+            result["eval_best"] = summary
     return result
 
 

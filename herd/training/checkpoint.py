@@ -5,6 +5,8 @@ Layout of `<run>/checkpoints/`:
     step_00006000/config.json  the resolved config that wrote it
     step_00006000/buffer/      TorchRL's own replay-buffer dump (memory-mapped tensors + JSON); latest only
     last                       text file naming the latest complete folder
+    best/                      state.pt and config.json as a step folder (no buffer) and score.json: the
+                               best periodic evaluation so far; never pruned, never `last`
 """
 
 from __future__ import annotations
@@ -78,6 +80,14 @@ def config_differences(saved: dict, current: dict) -> list[str]:
     return [f"{k}: {a.get(k, '<missing>')!r} -> {b.get(k, '<missing>')!r}" for k in keys if a.get(k) != b.get(k)]
 
 
+def _check_config(folder: Path, saved: dict, current: dict) -> None:
+    diff = config_differences(saved, current)
+    if diff:
+        raise CheckpointError(
+            f"checkpoint {folder} was written by another config; differing keys:\n  " + "\n  ".join(diff[:20])
+        )
+
+
 class Checkpointer:
     """Saves and finds the checkpoints of one run folder."""
 
@@ -117,6 +127,44 @@ class Checkpointer:
             if old != latest:
                 shutil.rmtree(old, ignore_errors=True)
 
+    def save_best(self, state: dict[str, Any], config: dict, score: dict[str, Any]) -> Path:
+        """Replace `best` atomically: write it beside, then swap it in (score.json last marks it complete)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        final, tmp, old = self.root / "best", self.root / ".tmp_best", self.root / ".old_best"
+        self.best()  # finish a swap killed half-way before starting another
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        torch.save(state, tmp / "state.pt")
+        (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
+        (tmp / "score.json").write_text(json.dumps(score, indent=1))
+        shutil.rmtree(old, ignore_errors=True)
+        if final.exists():
+            os.replace(final, old)  # a directory cannot be renamed over a non-empty one
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+        return final
+
+    def best(self) -> Path | None:
+        """The `best` folder, or None; a swap killed between its two renames gets the previous best back."""
+        final, old = self.root / "best", self.root / ".old_best"
+        if not final.exists() and (old / "score.json").exists():
+            os.replace(old, final)
+        return final if (final / "score.json").exists() else None
+
+    def best_score(self, expected_config: dict | None = None) -> dict[str, Any] | None:
+        """score.json of `best`, or None; one clear CheckpointError if another config wrote it."""
+        folder = self.best()
+        if folder is None:
+            return None
+        try:
+            score = json.loads((folder / "score.json").read_text())
+            config = json.loads((folder / "config.json").read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise CheckpointError(f"checkpoint {folder}: unreadable score.json or config.json ({err})") from None
+        if expected_config is not None:
+            _check_config(folder, config, expected_config)
+        return score
+
     def latest(self) -> Path | None:
         pointer = self.root / "last"
         if not pointer.exists():
@@ -128,7 +176,7 @@ class Checkpointer:
 
 
 def resolve_checkpoint(path: str | os.PathLike) -> Path:
-    """A step folder from a run folder, its checkpoints folder, a `last` file or the step folder itself."""
+    """A step folder from a run folder, its checkpoints folder, a `last` file or a step or `best` folder itself."""
     path = Path(path)
     for candidate in (path, path / "checkpoints"):
         if (candidate / "state.pt").exists():
@@ -139,7 +187,7 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
                 return found
     if path.name == "last" and path.is_file():
         return resolve_checkpoint(path.parent)
-    raise CheckpointError(f"no checkpoint found at {path} (expected a run folder, checkpoints/ or step_* folder)")
+    raise CheckpointError(f"no checkpoint found at {path} (expected a run folder, checkpoints/, step_* or best)")
 
 
 def load_checkpoint(folder: str | os.PathLike, expected_config: dict | None = None) -> tuple[dict, dict]:
@@ -156,9 +204,5 @@ def load_checkpoint(folder: str | os.PathLike, expected_config: dict | None = No
     except Exception as err:  # torch raises several types for truncated or foreign files
         raise CheckpointError(f"checkpoint {folder}: state.pt is corrupt or not a herd checkpoint ({err})") from None
     if expected_config is not None:
-        diff = config_differences(config, expected_config)
-        if diff:
-            raise CheckpointError(
-                f"checkpoint {folder} was written by another config; differing keys:\n  " + "\n  ".join(diff[:20])
-            )
+        _check_config(folder, config, expected_config)
     return state, config

@@ -7,6 +7,10 @@ checkpoints are taken at the first episode end after each `checkpoint_every` ste
 world's RNG state at the start of the next episode: a killed run resumed from there replays exactly and
 ends with the same weights as an uninterrupted one. With `num_envs > 1` the workers' episodes in
 progress are lost at a resume; the resumed run starts fresh episodes and differs from then on.
+
+With `eval_every > 0` the greedy policy is also evaluated at those same episode ends after each
+`eval_every` steps, on held-out seeds (herd.training.periodic_eval), without changing training; each
+improvement of its score is written to `checkpoints/best/`.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ from herd.training.checkpoint import (
     rng_state,
     set_rng_state,
 )
+from herd.training.periodic_eval import PeriodicEval, Score, check_options
 
 
 class EpisodeTracker:
@@ -92,6 +97,7 @@ class DQNTrainer:
                 raise ValueError(f"trainer.{key} must be a positive integer, got {t[key]}")
         if int(t.learning_starts) < 0 or int(t.updates_per_step) < 0:
             raise ValueError("trainer.learning_starts and trainer.updates_per_step must be >= 0")
+        check_options(cfg)
         self.device = resolve_device(cfg.device)
         set_threads(int(t.threads))
         torch.manual_seed(int(cfg.seed))
@@ -101,6 +107,8 @@ class DQNTrainer:
         self.policy, self.egreedy = build_exploration(cfg, self.dqn)
         self.buffer = build_buffer(cfg)
         self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
+        self.validator = PeriodicEval(cfg, self.net, self.device) if int(t.eval_every) > 0 else None
+        self.best: Score | None = None
         self.frames = 0  # env steps collected, warm-up included
         self.updates = 0
         self.episodes = 0
@@ -127,6 +135,8 @@ class DQNTrainer:
         return self.checkpoints.save(self.frames, self.state(), self.config, self.buffer)
 
     def _restore(self) -> None:
+        best = self.checkpoints.best_score(expected_config=self.config)
+        self.best = Score.from_dict(best) if best is not None else None  # a resumed run keeps its best
         folder = self.checkpoints.latest()
         if folder is None:
             return
@@ -185,6 +195,9 @@ class DQNTrainer:
         last_log_frames, last_log_updates = self.frames, self.updates
         next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
         next_log = (self.frames // int(t.log_every) + 1) * int(t.log_every)
+        every = int(t.eval_every)
+        next_eval = (self.frames // every + 1) * every if every else None
+        postfix: dict[str, str] = {}
         recent: list[dict[str, float]] = []
         losses: list[float] = []
         stopped_early = False
@@ -213,17 +226,22 @@ class DQNTrainer:
                     if logger is not None:
                         for key, value in metrics.items():
                             logger.log_scalar(key, value, step=self.frames)
-                    bar.set_postfix(
+                    postfix.update(
                         eps=f"{metrics['train/epsilon']:.2f}",
                         boxes=f"{metrics.get('train/episode_boxes', float('nan')):.1f}",
                         sps=f"{metrics['time/env_steps_per_s']:.1f}",
                     )
+                    bar.set_postfix(postfix)
                     losses, last_log_time, last_log_frames, last_log_updates = [], now, self.frames, self.updates
                     next_log += int(t.log_every)
                 # one env: only at an episode end, where the collector has just reset the world
                 boundary = not single or bool(flat["next", "done"][-1])
                 if boundary and single:
                     self._episode_rng = numpy_state(env.episode_rng_state())
+                if next_eval is not None and self.frames >= next_eval and boundary:
+                    postfix["val"] = f"{self.validate(logger):.2f}"
+                    bar.set_postfix(postfix)
+                    next_eval = (self.frames // every + 1) * every
                 if self.frames >= next_checkpoint and boundary:
                     self.save()
                     next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
@@ -236,6 +254,18 @@ class DQNTrainer:
             bar.close()
         self.save()
         return self.summary(finished=not stopped_early)
+
+    def validate(self, logger: Any | None = None) -> float:
+        """One periodic evaluation: log it, write `best` if the score improved; returns its mean boxes."""
+        means, score = self.validator(self.frames)
+        if score.beats(self.best):
+            self.best = score
+            self.checkpoints.save_best(self.state(), self.config, score.to_dict())
+        if logger is not None:
+            for key, value in means.items():
+                logger.log_scalar(f"val/{key}", value, step=self.frames)
+            logger.log_scalar("val/best_boxes", self.best.boxes, step=self.frames)
+        return means["boxes"]
 
     def _metrics(
         self, recent: list[dict[str, float]], losses: list[float], seconds: float, frames0: int, updates0: int

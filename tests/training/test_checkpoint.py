@@ -84,3 +84,33 @@ def test_rng_states_round_trip_through_a_weights_only_file(tmp_path):
     want = (torch.rand(3), np.random.rand(3))
     set_rng_state(torch.load(tmp_path / "rng.pt", weights_only=True))
     assert torch.equal(torch.rand(3), want[0]) and np.array_equal(np.random.rand(3), want[1])
+
+
+SCORE = {"step": 10, "boxes": 2.0, "distance": 5.0, "episodes": 1, "layouts": ["small_empty"], "eval_seed": 1000}
+
+
+def test_best_is_never_pruned_nor_taken_for_last(tmp_path):
+    ckpt = Checkpointer(tmp_path, keep=2)
+    ckpt.save(10, {"w": torch.zeros(1)}, CONFIG, FakeBuffer())
+    ckpt.save_best({"w": torch.full((1,), 10.0)}, CONFIG, SCORE)
+    for step in (20, 30, 40):
+        ckpt.save(step, {"w": torch.full((1,), float(step))}, CONFIG, FakeBuffer())
+    assert sorted(p.name for p in tmp_path.glob("step_*")) == ["step_00000030", "step_00000040"]
+    assert ckpt.latest().name == "step_00000040"
+    best = ckpt.best()
+    assert sorted(p.name for p in best.iterdir()) == ["config.json", "score.json", "state.pt"]  # no buffer
+    assert ckpt.best_score(expected_config=CONFIG) == SCORE
+    assert resolve_checkpoint(best) == best
+    assert torch.equal(load_checkpoint(best, expected_config=CONFIG)[0]["w"], torch.full((1,), 10.0))
+
+
+def test_best_is_replaced_whole_and_a_killed_swap_keeps_the_previous_best(tmp_path):
+    ckpt = Checkpointer(tmp_path)
+    ckpt.save_best({"w": torch.zeros(1)}, CONFIG, SCORE)
+    ckpt.save_best({"w": torch.ones(1)}, CONFIG, {**SCORE, "step": 20, "boxes": 3.0})
+    assert ckpt.best_score()["step"] == 20 and not list(tmp_path.glob(".*"))
+    (tmp_path / "best").rename(tmp_path / ".old_best")  # killed between the swap's two renames
+    assert ckpt.best_score()["step"] == 20
+    other = {**CONFIG, "trainer": {**CONFIG["trainer"], "lr": 0.5}}
+    with pytest.raises(CheckpointError, match="trainer.lr"):
+        ckpt.best_score(expected_config=other)

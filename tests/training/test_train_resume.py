@@ -167,3 +167,80 @@ def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tm
     assert sorted(summary["dqn"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
     _, config = load_checkpoint(resolve_checkpoint(tmp_path))
     assert config["env"]["layout"] == "large_mixed" and config["reward"]["progress"] == "max"
+
+
+# --- periodic evaluation and the best checkpoint --------------------------------------------------------
+WITH_EVAL = ("trainer.eval_every=24", "trainer.eval_episodes=1")
+
+
+def _logged(run_dir: Path, name: str) -> list[tuple[int, float]]:
+    """(step, value) rows of one CSV scalar."""
+    (path,) = (run_dir / "logs").rglob(f"scalars/{name}.csv")
+    return [(int(step), float(value)) for step, value in (line.split(",") for line in path.read_text().split())]
+
+
+@pytest.fixture(scope="module")
+def with_eval(tmp_path_factory) -> tuple[Path, str]:
+    run_dir = tmp_path_factory.mktemp("with_eval")
+    proc = _train(run_dir, WITH_EVAL)
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out
+    return run_dir, out
+
+
+def test_periodic_evaluation_does_not_change_training(uninterrupted, with_eval):
+    want, got = _final_weights(uninterrupted), _final_weights(with_eval[0])
+    for key in want:
+        assert torch.equal(want[key], got[key]), key
+
+
+def test_best_checkpoint_is_taken_at_an_evaluation_and_outlives_pruning(with_eval):
+    run_dir, _ = with_eval
+    checkpoints = run_dir / "checkpoints"
+    score = json.loads((checkpoints / "best" / "score.json").read_text())
+    assert set(score) == {"step", "boxes", "distance", "episodes", "layouts", "eval_seed"}
+    assert (score["episodes"], score["layouts"], score["eval_seed"]) == (1, ["small_empty"], 1000)
+    evals = [step for step, _ in _logged(run_dir, "val/boxes")]
+    assert len(evals) >= 3 and all(step >= 24 * k for k, step in enumerate(evals, 1))
+    # eval_every == checkpoint_every: both are taken at the same episode ends
+    kept = sorted(int(p.name[5:]) for p in checkpoints.glob("step_*"))
+    assert len(kept) == 3 and set(kept[:-1]) <= set(evals) and kept[-1] == 116  # older ones were pruned
+    assert score["step"] in evals
+    best_values = [value for _, value in _logged(run_dir, "val/best_boxes")]
+    assert best_values[-1] == score["boxes"] == max(value for _, value in _logged(run_dir, "val/boxes"))
+    state, _ = load_checkpoint(checkpoints / "best")
+    assert state["counters"]["frames"] == score["step"] and not (checkpoints / "best" / "buffer").exists()
+    assert resolve_checkpoint(run_dir).name == "step_00000116"  # `last` is still the latest step
+
+
+def test_final_evaluation_reports_last_and_best_on_the_test_seeds(with_eval, tmp_path):
+    from herd.evaluate import main as evaluate_main
+
+    run_dir, out = with_eval
+    step = json.loads((run_dir / "checkpoints" / "best" / "score.json").read_text())["step"]
+    assert "last checkpoint (step 116)" in out and f"best checkpoint (step {step}," in out
+    assert out.count("| dqn | small_empty |") == 2
+    assert json.loads((run_dir / "eval_best" / "summary.json").read_text())["dqn"]["small_empty"]["episodes"] == 1
+    assert _logged(run_dir, "eval_best/dqn/small_empty/boxes_mean")
+    evaluate_main([str(run_dir / "checkpoints" / "best"), "--episodes", "1", "--out", str(tmp_path)])
+    assert (tmp_path / "episodes.csv").read_text().count("\n") == 2
+
+
+def test_a_resumed_run_keeps_a_better_earlier_best(tmp_path):
+    overrides = (*WITH_EVAL, "trainer.total_steps=20", "eval.episodes=0")
+    first = _train(tmp_path, (*overrides, "trainer.max_wall_minutes=1e-9"))  # stops at the first episode end
+    out, _ = first.communicate(timeout=300)
+    assert first.returncode == 0 and '"finished": false' in out, out
+    last = resolve_checkpoint(tmp_path)
+    best = tmp_path / "checkpoints" / "best"
+    best.mkdir()
+    for name in ("state.pt", "config.json"):
+        (best / name).write_bytes((last / name).read_bytes())
+    planted = {"step": 1, "boxes": 99.0, "distance": 0.0, "episodes": 1, "layouts": ["small_empty"], "eval_seed": 1000}
+    (best / "score.json").write_text(json.dumps(planted))
+
+    again = _train(tmp_path, overrides)
+    out, _ = again.communicate(timeout=300)
+    assert again.returncode == 0 and "resuming from" in out, out
+    assert json.loads((best / "score.json").read_text()) == planted
+    assert _logged(tmp_path, "val/boxes") and {v for _, v in _logged(tmp_path, "val/best_boxes")} == {99.0}

@@ -1,0 +1,93 @@
+"""Greedy evaluation during training on held-out seeds, and the score that picks the `best` checkpoint.
+
+The protocol is the final evaluation's (`run_episodes` over `eval.layouts`, greedy, no videos) but on
+the stream seed `trainer.eval_seed`, kept apart from the test seed `eval.seed`, so that `best` is not
+chosen on the episodes it is finally reported on. It must not change training: the global RNG states
+and the network's mode are put back afterwards, and the training env is never touched.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from herd.evaluation.episodes import METRICS, run_episodes
+from herd.models.dqn import make_qvalue_actor
+from herd.training.checkpoint import rng_state, set_rng_state
+
+
+def check_options(cfg: Any) -> None:
+    """One clear error at start-up for periodic-evaluation options that cannot work."""
+    t = cfg.trainer
+    if int(t.eval_every) < 0:
+        raise ValueError(f"trainer.eval_every must be >= 0 (0: off), got {t.eval_every}")
+    if int(t.eval_every) == 0:
+        return
+    if int(t.eval_episodes) < 1:
+        raise ValueError(f"trainer.eval_episodes must be positive, got {t.eval_episodes}")
+    if int(t.eval_seed) == int(cfg.eval.seed):
+        raise ValueError(
+            f"trainer.eval_seed ({t.eval_seed}) equals eval.seed ({cfg.eval.seed}): the best checkpoint would "
+            "be chosen on the test episodes; pick another trainer.eval_seed (or trainer.eval_every=0)"
+        )
+
+
+@dataclass(frozen=True)
+class Score:
+    """Mean boxes and distance of one periodic evaluation; more boxes wins, then a shorter distance."""
+
+    step: int
+    boxes: float
+    distance: float
+    episodes: int  # per layout
+    layouts: list[str]
+    eval_seed: int
+
+    def beats(self, other: Score | None) -> bool:
+        if other is None:
+            return True
+        return self.boxes > other.boxes or (self.boxes == other.boxes and self.distance < other.distance)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Score:
+        return cls(**{key: data[key] for key in cls.__dataclass_fields__})
+
+
+class PeriodicEval:
+    """`PeriodicEval(cfg, net, device)(step)`: mean metrics over `eval_episodes` per layout, and a Score."""
+
+    def __init__(self, cfg: Any, net: torch.nn.Module, device: torch.device) -> None:
+        t = cfg.trainer
+        self.cfg = cfg
+        self.net = net
+        self.device = device
+        self.actor = make_qvalue_actor(net)
+        self.episodes = int(t.eval_episodes)
+        self.seed = int(t.eval_seed)
+        self.layouts = [str(layout) for layout in cfg.eval.layouts]
+
+    def _act(self, td: TensorDictBase) -> TensorDictBase:
+        out = self.actor(td.select("observation").to(self.device))
+        td["action"] = out["action"].to("cpu")
+        return td
+
+    def __call__(self, step: int) -> tuple[dict[str, float], Score]:
+        saved, training = rng_state(), self.net.training
+        self.net.eval()
+        try:
+            rows = []
+            for layout in self.layouts:
+                rows += run_episodes(self._act, self.cfg, layout, self.episodes, self.seed, policy_name="val")
+        finally:
+            set_rng_state(saved)
+            self.net.train(training)
+        means = {m: float(np.mean([row[m] for row in rows])) for m in METRICS}
+        score = Score(step, means["boxes"], means["distance"], self.episodes, self.layouts, self.seed)
+        return means, score
