@@ -59,9 +59,7 @@ def bench_env(layout: str, steps: int, seed: int, physics: dict) -> dict:
     return _record(layout, "env", 1, steps, time.perf_counter() - start, ended, env.world.config.physics)
 
 
-def bench_parallel(
-    layout: str, steps: int, seed: int, physics: dict, workers: int, start_method: str
-) -> dict:
+def bench_parallel(layout: str, steps: int, seed: int, physics: dict, workers: int, start_method: str) -> dict:
     """ParallelEnv of K workers; `steps` counts env steps over all workers (steps // K batched steps)."""
     import torch
 
