@@ -31,14 +31,20 @@ def bench_world(layout: str, steps: int, seed: int, physics: dict) -> dict:
     world = BoxDeliveryWorld(cfg)
     world.reset(seed)
     actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=steps)
-    ended = 0
+    ended = physics_steps = contact_steps = 0
     start = time.perf_counter()
     for a in actions:
         res = world.step(action=int(a))
+        physics_steps += res.physics_steps
+        contact_steps += res.contact_steps
         if res.terminated or res.truncated:
             ended += 1
             world.reset()
-    return _record(layout, "world", 1, steps, time.perf_counter() - start, ended, cfg.physics)
+    rec = _record(layout, "world", 1, steps, time.perf_counter() - start, ended, cfg.physics)
+    # where the time goes: physics steps per decision step, and those that ran pymunk (contact possible)
+    rec["physics_steps_per_step"] = round(physics_steps / steps, 1)
+    rec["pymunk_steps_per_step"] = round(contact_steps / steps, 1)
+    return rec
 
 
 def bench_env(layout: str, steps: int, seed: int, physics: dict) -> dict:
@@ -168,6 +174,8 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
 
 def _human(rec: dict) -> str:
     extra = f", env overhead {rec['env_overhead']:+.1%}" if "env_overhead" in rec else ""
+    if "pymunk_steps_per_step" in rec:
+        extra += f", {rec['pymunk_steps_per_step']} of {rec['physics_steps_per_step']} physics steps in pymunk"
     return (
         f"{rec['layout']:14s} {rec['impl']:8s} x{rec['workers']}: {rec['steps']} steps in "
         f"{rec['seconds']:.2f} s = {rec['steps_per_s']:.1f} steps/s, {rec['episodes_ended']} episodes ended, "

@@ -34,6 +34,9 @@ def test_arguments(capsys):
 
 
 def test_no_skip_steps_pymunk_every_step(capsys):
-    records = bench.main(["--steps", "3", "--json", "--impl", "world", "--no-skip"])
-    assert records[0]["skip_free_motion"] is False
-    assert bench.main(["--steps", "3", "--json", "--impl", "world"])[0]["skip_free_motion"] is True
+    off = bench.main(["--steps", "3", "--json", "--impl", "world", "--no-skip"])[0]
+    on = bench.main(["--steps", "3", "--json", "--impl", "world"])[0]
+    assert off["skip_free_motion"] is False and on["skip_free_motion"] is True
+    # same actions: the same physics steps, all of them in pymunk without skipping
+    assert off["physics_steps_per_step"] == on["physics_steps_per_step"] == off["pymunk_steps_per_step"] > 0
+    assert on["pymunk_steps_per_step"] < on["physics_steps_per_step"]
