@@ -108,7 +108,7 @@ def build_logger(cfg: Any, run_dir: Path):
     if backend not in ("csv", "wandb", "tensorboard"):
         raise ValueError(f"logger.backend must be csv, wandb, tensorboard or none, got {backend!r}")
     kwargs: dict[str, Any] = {}
-    if backend == "wandb":
-        kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
-        kwargs["dir"] = str(run_dir)
+    if backend == "wandb":  # TorchRL 0.14.1's get_logger passes only `wandb_kwargs` on to wandb.init
+        wandb_kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
+        kwargs["wandb_kwargs"] = {**wandb_kwargs, "dir": str(run_dir)}
     return get_logger(backend, logger_name=str(run_dir / "logs"), experiment_name=str(cfg.name), **kwargs)

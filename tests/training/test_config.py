@@ -51,6 +51,34 @@ def test_every_logger_composes(backend, tmp_path, monkeypatch):
     cfg = _compose(f"logger={backend}")
     logger = build_logger(cfg, tmp_path)
     assert (logger is None) == (backend == "none")
+    if backend == "wandb":
+        logger.experiment.finish()  # a run left open is what the next wandb.init in this process returns
+
+
+def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, monkeypatch):
+    """Without WANDB_MODE (as outside .ci/run) the logger's own options must keep wandb offline."""
+    import wandb
+
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    for var in ("WANDB_CONFIG_DIR", "WANDB_CACHE_DIR", "WANDB_DATA_DIR"):  # nothing written outside tmp_path
+        monkeypatch.setenv(var, str(tmp_path / var.lower()))
+    real_init, seen = wandb.init, []
+
+    def offline_only_init(**kwargs):
+        seen.append(kwargs)
+        if kwargs.get("mode") != "offline":  # fail here rather than try to log in
+            raise AssertionError(f"wandb.init would run online: {kwargs}")
+        return real_init(**kwargs)
+
+    monkeypatch.setattr(wandb, "init", offline_only_init)
+    logger = build_logger(_compose("logger=wandb", "logger.project=herd-test"), tmp_path / "run")
+    run = logger.experiment
+    try:
+        assert len(seen) == 1 and seen[0]["project"] == "herd-test" and seen[0]["dir"] == str(tmp_path / "run")
+        assert run.offline and run.settings.mode == "offline" and run.project == "herd-test"
+        assert Path(run.dir).is_relative_to(tmp_path / "run" / "wandb")
+    finally:
+        run.finish()
 
 
 def test_epsilon_anneals_linearly_after_the_warm_up():
