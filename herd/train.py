@@ -29,15 +29,14 @@ def log_eval(logger, summary: dict, step: int, prefix: str = "eval") -> None:
                 logger.log_scalar(f"{prefix}/{policy}/{layout}/{key}", float(value), step=step)
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
-def main(cfg: DictConfig) -> dict:
+def train(cfg: DictConfig, run_dir: Path) -> dict:
+    """Train (or resume) in `run_dir`, then evaluate `last` and `best`; what `main` does without Hydra."""
     from herd.evaluate import evaluate
     from herd.evaluation.episodes import table
     from herd.training.builders import build_logger
     from herd.training.checkpoint import Checkpointer
     from herd.training.dqn_trainer import DQNTrainer
 
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
     trainer = DQNTrainer(cfg, run_dir)
     if trainer.resumed_from is not None:
         print(f"resuming from {trainer.resumed_from} (step {trainer.frames})")
@@ -61,6 +60,11 @@ def main(cfg: DictConfig) -> dict:
             log_eval(logger, summary, step=result["frames"], prefix="eval_best")
             result["eval_best"] = summary
     return result
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+def main(cfg: DictConfig) -> dict:
+    return train(cfg, Path(HydraConfig.get().runtime.output_dir))
 
 
 if __name__ == "__main__":
