@@ -31,13 +31,17 @@ def log_eval(logger, summary: dict, step: int, prefix: str = "eval") -> None:
 
 def train(cfg: DictConfig, run_dir: Path) -> dict:
     """Train (or resume) in `run_dir`, then evaluate `last` and `best`; what `main` does without Hydra."""
-    from herd.evaluate import evaluate
-    from herd.evaluation.episodes import table
-    from herd.training.builders import build_logger
-    from herd.training.checkpoint import Checkpointer
     from herd.training.dqn_trainer import DQNTrainer
 
-    trainer = DQNTrainer(cfg, run_dir)
+    with DQNTrainer(cfg, run_dir) as trainer:  # its one logger also logs the evaluations, and is closed
+        return _train_and_evaluate(trainer, cfg, run_dir)
+
+
+def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
+    from herd.evaluate import evaluate
+    from herd.evaluation.episodes import table
+    from herd.training.checkpoint import Checkpointer
+
     if trainer.resumed_from is not None:
         print(f"resuming from {trainer.resumed_from} (step {trainer.frames})")
     result = trainer.run()
@@ -45,11 +49,10 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
     ev = cfg.eval
     if result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
         layouts = [str(layout) for layout in ev.layouts]
-        logger = build_logger(cfg, run_dir)
         summary = evaluate(run_dir, layouts, ev.episodes, ev.seed, tuple(ev.get("baselines", [])), videos=ev.videos)
         print(f"test episodes (eval.seed={ev.seed}), last checkpoint (step {result['frames']}):")
         print(table(summary))
-        log_eval(logger, summary, step=result["frames"])
+        log_eval(trainer.logger, summary, step=result["frames"])
         result["eval"] = summary
         best = Checkpointer(run_dir / "checkpoints").best()
         if best is not None:  # baselines are left out: their episodes are the ones in the table above
@@ -57,7 +60,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
             summary = evaluate(best, layouts, ev.episodes, ev.seed, out_dir=run_dir / "eval_best", videos=ev.videos)
             print(f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on trainer.eval_seed):")
             print(table(summary))
-            log_eval(logger, summary, step=result["frames"], prefix="eval_best")
+            log_eval(trainer.logger, summary, step=result["frames"], prefix="eval_best")
             result["eval_best"] = summary
     return result
 

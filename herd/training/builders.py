@@ -112,3 +112,20 @@ def build_logger(cfg: Any, run_dir: Path):
         wandb_kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
         kwargs["wandb_kwargs"] = {**wandb_kwargs, "dir": str(run_dir)}
     return get_logger(backend, logger_name=str(run_dir / "logs"), experiment_name=str(cfg.name), **kwargs)
+
+
+def close_logger(logger: Any) -> None:
+    """Finish a run's logger so nothing is lost or left open: wandb run, TensorBoard writer, CSV files.
+
+    Hand-written because TorchRL 0.14.1 has no close that covers every backend: `Logger.close()` finishes
+    the wandb run and closes TensorBoard's SummaryWriter, but the CSV experiment has no close (nor flush)
+    and keeps one open file per scalar until it is garbage collected.
+    """
+    if logger is None:
+        return
+    from torchrl.record.loggers import CSVLogger
+
+    logger.close()
+    if isinstance(logger, CSVLogger):
+        for handle in logger.experiment.files.values():
+            handle.close()  # every line was flushed when written; a later log_scalar fails loudly

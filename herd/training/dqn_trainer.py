@@ -35,6 +35,7 @@ from herd.training.builders import (
     build_exploration,
     build_logger,
     build_qnet,
+    close_logger,
     resolve_device,
     set_threads,
 )
@@ -116,7 +117,29 @@ class DQNTrainer:
         self._env = None
         self._episode_rng: dict | None = None  # world RNG at the start of the episode to replay on resume
         self._rng_to_restore: dict | None = None
+        self._logger: Any | None = None
+        self._logger_built = self._logger_closed = False
         self._restore()
+
+    # --- logging ------------------------------------------------------------------------------
+    @property
+    def logger(self) -> Any | None:
+        """The run's one TorchRL logger (None for logger=none), built on first use; close() finishes it."""
+        if not self._logger_built:
+            self._logger, self._logger_built = build_logger(self.cfg, self.run_dir), True
+        return self._logger
+
+    def close(self) -> None:
+        """Close the logger (wandb run, TensorBoard writer, CSV files) once; logging after it is an error."""
+        if self._logger_built and not self._logger_closed:
+            self._logger_closed = True
+            close_logger(self._logger)
+
+    def __enter__(self) -> DQNTrainer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     # --- checkpoints --------------------------------------------------------------------------
     def state(self) -> dict[str, Any]:
@@ -188,7 +211,7 @@ class DQNTrainer:
         if self._rng_to_restore is not None:
             set_rng_state(self._rng_to_restore)
             self._rng_to_restore = None
-        logger = build_logger(self.cfg, self.run_dir)
+        logger = self.logger
         tracker = EpisodeTracker()
         bar = tqdm(total=target, initial=self.frames, disable=not t.progress_bar, unit="step", dynamic_ncols=True)
         started = last_log_time = time.perf_counter()

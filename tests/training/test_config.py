@@ -7,7 +7,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from herd.envs import LAYOUTS
-from herd.training.builders import build_exploration, build_logger, resolve_device
+from herd.training.builders import build_exploration, build_logger, close_logger, resolve_device
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 
@@ -46,13 +46,22 @@ def test_every_env_and_qnet_composes(layout, qnet):
 
 
 @pytest.mark.parametrize("backend", ["csv", "tensorboard", "wandb", "none"])
-def test_every_logger_composes(backend, tmp_path, monkeypatch):
+def test_every_logger_composes_and_close_logger_closes_it(backend, tmp_path, monkeypatch):
+    import wandb
+
     monkeypatch.setenv("WANDB_MODE", "disabled")
     cfg = _compose(f"logger={backend}")
     logger = build_logger(cfg, tmp_path)
     assert (logger is None) == (backend == "none")
-    if backend == "wandb":
-        logger.experiment.finish()  # a run left open is what the next wandb.init in this process returns
+    if logger is not None:
+        logger.log_scalar("train/loss", 1.0, step=1)
+    close_logger(logger)
+    if backend == "csv":
+        files = logger.experiment.files.values()
+        assert files and all(f.closed for f in files)
+    if backend == "tensorboard":
+        assert logger.experiment.all_writers is None  # SummaryWriter.close() flushed and dropped its writers
+    assert wandb.run is None  # a run left open is what the next wandb.init in this process would return
 
 
 def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, monkeypatch):
@@ -78,7 +87,8 @@ def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, m
         assert run.offline and run.settings.mode == "offline" and run.project == "herd-test"
         assert Path(run.dir).is_relative_to(tmp_path / "run" / "wandb")
     finally:
-        run.finish()
+        close_logger(logger)
+    assert wandb.run is None
 
 
 def test_epsilon_anneals_linearly_after_the_warm_up():

@@ -244,3 +244,73 @@ def test_a_resumed_run_keeps_a_better_earlier_best(tmp_path):
     assert again.returncode == 0 and "resuming from" in out, out
     assert json.loads((best / "score.json").read_text()) == planted
     assert _logged(tmp_path, "val/boxes") and {v for _, v in _logged(tmp_path, "val/best_boxes")} == {99.0}
+
+
+# --- in this process: one logger per run, closed even when the run fails ------------------------------
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+
+def _compose(*overrides: str):
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(version_base="1.3", config_dir=CONF):
+        return compose("config", overrides=[*TINY, *overrides])
+
+
+def _spy_loggers(mp: pytest.MonkeyPatch) -> list:
+    """Every logger built from now on, wherever build_logger is called from."""
+    from herd.training import builders, dqn_trainer
+
+    built, real = [], builders.build_logger
+
+    def spy(cfg, run_dir):
+        built.append(real(cfg, run_dir))
+        return built[-1]
+
+    mp.setattr(builders, "build_logger", spy)
+    mp.setattr(dqn_trainer, "build_logger", spy)
+    return built
+
+
+def _closed(logger) -> bool:
+    """A CSV logger is closed once every scalar file it opened is."""
+    return bool(logger.experiment.files) and all(f.closed for f in logger.experiment.files.values())
+
+
+@pytest.fixture(scope="module")
+def failed_eval(tmp_path_factory) -> tuple[Path, list]:
+    """A tiny run trained in this process whose final evaluation raises: (run folder, loggers built)."""
+    import herd.evaluate
+    from herd.train import train
+
+    def broken_evaluate(*args, **kwargs):
+        raise RuntimeError("evaluation failed")
+
+    run_dir = tmp_path_factory.mktemp("failed_eval")
+    with pytest.MonkeyPatch.context() as mp:
+        built = _spy_loggers(mp)
+        mp.setattr(herd.evaluate, "evaluate", broken_evaluate)
+        with pytest.raises(RuntimeError, match="evaluation failed"):
+            train(_compose(*WITH_EVAL), run_dir)
+    return run_dir, built
+
+
+def test_a_run_has_one_logger_closed_also_when_it_fails(failed_eval):
+    run_dir, built = failed_eval
+    assert len(built) == 1 and _closed(built[0])
+    assert _logged(run_dir, "train/loss") and _logged(run_dir, "val/boxes")
+
+
+def test_a_rerun_logs_its_evaluation_with_its_one_logger_and_closes_it(failed_eval, tmp_path, monkeypatch):
+    import shutil
+
+    from herd.train import train
+
+    shutil.copytree(failed_eval[0], tmp_path, dirs_exist_ok=True)
+    built = _spy_loggers(monkeypatch)
+    result = train(_compose(*WITH_EVAL), tmp_path)
+    assert result["finished"] and result["eval"]["dqn"]["small_empty"]["episodes"] == 1 and result["eval_best"]
+    assert len(built) == 1 and _closed(built[0])
+    assert _logged(tmp_path, "eval/dqn/small_empty/boxes_mean") and _logged(
+        tmp_path, "eval_best/dqn/small_empty/boxes_mean"
+    )
