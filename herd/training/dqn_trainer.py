@@ -2,7 +2,8 @@
 
 One run folder per experiment and overrides; starting the same command again resumes from its `last`
 checkpoint. A checkpoint restores networks, target network, optimizer, target-copy counter, epsilon,
-counters, RNG states and the replay buffer. The pymunk scene is not checkpointed, so with one env
+counters, RNG states and the replay buffer (read only when training goes on: a finished run that is
+started again only evaluates). The pymunk scene is not checkpointed, so with one env
 checkpoints are taken at the first episode end after each `checkpoint_every` steps, together with the
 world's RNG state at the start of the next episode: a killed run resumed from there replays exactly and
 ends with the same weights as an uninterrupted one. With `num_envs > 1` the workers' episodes in
@@ -119,6 +120,7 @@ class DQNTrainer:
         self._rng_to_restore: dict | None = None
         self._logger: Any | None = None
         self._logger_built = self._logger_closed = False
+        self._buffer_dump: Path | None = None  # the checkpoint's replay buffer, not loaded yet
         self._restore()
 
     # --- logging ------------------------------------------------------------------------------
@@ -155,7 +157,13 @@ class DQNTrainer:
         }
 
     def save(self) -> Path:
+        self._load_buffer()  # never write (and prune down to) an empty buffer over the checkpoint's
         return self.checkpoints.save(self.frames, self.state(), self.config, self.buffer)
+
+    def _load_buffer(self) -> None:
+        if self._buffer_dump is not None:
+            self.buffer.loads(self._buffer_dump)
+            self._buffer_dump = None
 
     def _restore(self) -> None:
         best = self.checkpoints.best_score(expected_config=self.config)
@@ -171,8 +179,8 @@ class DQNTrainer:
         self.egreedy.load_state_dict(state["egreedy"])
         counters = state["counters"]
         self.frames, self.updates, self.episodes = counters["frames"], counters["updates"], counters["episodes"]
-        if (folder / "buffer").exists():
-            self.buffer.loads(folder / "buffer")
+        if (folder / "buffer").exists():  # loaded by run() only if training goes on (0.7 GB at full size)
+            self._buffer_dump = folder / "buffer"
         self._rng_to_restore = state["rng"]  # applied once the collector exists (building it draws numbers)
         self._episode_rng = state.get("episode_rng")
         self.resumed_from = folder
@@ -186,8 +194,9 @@ class DQNTrainer:
     def run(self) -> dict[str, Any]:
         t = self.cfg.trainer
         target = int(t.total_steps) + int(t.learning_starts)
-        if self.frames >= target:
+        if self.frames >= target:  # a finished run: nothing to train, so its buffer stays on disk
             return self.summary(finished=True)
+        self._load_buffer()
         warmup_left = max(0, int(t.learning_starts) - self.frames)
         single = int(t.num_envs) == 1
         if self.resumed_from is None:
