@@ -51,6 +51,16 @@ from herd.training.checkpoint import (
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
 
 
+def check_low_level(cfg: Any) -> None:
+    """Only `spfa` can be trained for now: the other low levels execute waypoints that no policy makes yet."""
+    low_level = cfg.env.get("low_level", "spfa")
+    if low_level != "spfa":
+        raise ValueError(
+            f"env.low_level={low_level}: the diffusion and herd low levels are not available yet for training "
+            "(no low-level policy exists to produce their waypoints); use env.low_level=spfa"
+        )
+
+
 class EpisodeTracker:
     """Per-env running sums that become one record per finished episode."""
 
@@ -100,6 +110,7 @@ class DQNTrainer:
         if int(t.learning_starts) < 0 or int(t.updates_per_step) < 0:
             raise ValueError("trainer.learning_starts and trainer.updates_per_step must be >= 0")
         check_options(cfg)
+        check_low_level(cfg)
         self.device = resolve_device(cfg.device)
         set_threads(int(t.threads))
         torch.manual_seed(int(cfg.seed))

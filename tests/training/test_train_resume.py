@@ -330,3 +330,21 @@ def test_rerunning_a_finished_run_does_not_load_its_replay_buffer(failed_eval, t
     monkeypatch.setattr(TensorDictReplayBuffer, "loads", refuse)
     result = train(_compose(*WITH_EVAL, "eval.episodes=0"), tmp_path)
     assert result["finished"] and result["resumed_from"].endswith("step_00000116")
+
+
+# --- low levels that need a policy that does not exist yet ---------------------------------------------
+@pytest.mark.parametrize("low_level", ["diffusion", "herd"])
+def test_the_trainer_refuses_low_levels_without_a_policy(low_level, tmp_path):
+    from herd.training.dqn_trainer import DQNTrainer
+
+    with pytest.raises(ValueError, match=f"env.low_level={low_level}: .* not available yet for training"):
+        DQNTrainer(_compose(f"env.low_level={low_level}"), tmp_path)
+    assert not any(tmp_path.iterdir())
+
+
+def test_herd_train_refuses_the_diffusion_low_level_at_start_up(tmp_path):
+    proc = _train(tmp_path, ("env.low_level=diffusion",))
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode != 0
+    assert "the diffusion and herd low levels are not available yet for training" in out, out
+    assert "needs a path" not in out and not (tmp_path / "checkpoints").exists()
