@@ -4,7 +4,8 @@ Layout of `<run>/checkpoints/`:
     step_00006000/state.pt     tensors and plain containers only (torch.load(weights_only=True))
     step_00006000/config.json  the resolved config that wrote it
     step_00006000/buffer/      TorchRL's own replay-buffer dump (memory-mapped tensors + JSON); latest only
-    last                       text file naming the latest complete folder
+    last                       text file naming the latest complete folder; if a kill left it missing,
+                               dangling or naming a corrupt folder, latest() takes the newest intact one
     best/                      state.pt and config.json as a step folder (no buffer) and score.json: the
                                best periodic evaluation so far; never pruned, never `last`
 """
@@ -12,14 +13,18 @@ Layout of `<run>/checkpoints/`:
 from __future__ import annotations
 
 import json
+import logging
 import os
 import random
 import shutil
+import textwrap
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+
+_log = logging.getLogger(__name__)
 
 # Config keys that may differ between the run that wrote a checkpoint and the one resuming it.
 RESUME_FREE_KEYS = ("logger", "device", "eval", "trainer.progress_bar", "trainer.max_wall_minutes", "trainer.threads")
@@ -96,11 +101,15 @@ class Checkpointer:
         self.keep = keep
 
     def save(self, step: int, state: dict[str, Any], config: dict, buffer: Any | None = None) -> Path:
-        """Write `step_<step>` atomically (temporary folder, then rename) and move `last` to it."""
+        """Write `step_<step>` atomically (temporary folder, then rename) and move `last` to it.
+
+        A folder of the same step is first renamed aside and deleted only once the new one is in place,
+        so a kill at any moment leaves a complete copy for latest() to find.
+        """
         self.root.mkdir(parents=True, exist_ok=True)
+        self._tidy()
         final = self.root / f"step_{step:08d}"
-        tmp = self.root / f".tmp_{final.name}"
-        shutil.rmtree(tmp, ignore_errors=True)
+        tmp, aside = self.root / f".tmp_{final.name}", self.root / f".old_{final.name}"
         tmp.mkdir()
         torch.save(state, tmp / "state.pt")
         (tmp / "config.json").write_text(json.dumps(config, indent=1, sort_keys=True))
@@ -109,13 +118,28 @@ class Checkpointer:
             # TorchRL pickles its prefetch queue; herd never prefetches, and loading must not unpickle
             (tmp / "buffer" / "prefetch.pkl").unlink(missing_ok=True)
         if final.exists():
-            shutil.rmtree(final)
+            os.replace(final, aside)  # a directory cannot be renamed over a non-empty one
         os.replace(tmp, final)
         pointer = self.root / ".last.tmp"
         pointer.write_text(final.name)
         os.replace(pointer, self.root / "last")
+        shutil.rmtree(aside, ignore_errors=True)
         self._prune(final)
         return final
+
+    def _tidy(self) -> None:
+        """Undo what a save killed half-way left: partial `.tmp_step_*` folders and `.old_step_*` copies.
+
+        Only the process that saves calls this; latest() only reads, so evaluating a live run is safe.
+        """
+        for tmp in self.root.glob(".tmp_step_*"):
+            shutil.rmtree(tmp, ignore_errors=True)
+        for aside in self.root.glob(".old_step_*"):
+            final = self.root / aside.name[len(".old_") :]
+            if final.exists():  # killed after the new copy went in
+                shutil.rmtree(aside, ignore_errors=True)
+            else:  # killed between the two renames: the old copy is the only one
+                os.replace(aside, final)
 
     def _prune(self, latest: Path) -> None:
         """Only the latest checkpoint keeps the replay buffer; only the newest `keep` folders stay."""
@@ -166,13 +190,35 @@ class Checkpointer:
         return score
 
     def latest(self) -> Path | None:
+        """The newest intact step folder (state.pt and config.json load), None for a run not yet saved.
+
+        Normally the one `last` names. After a kill (`last` missing, naming a missing or corrupt folder,
+        or behind a newer complete folder) it is the newest intact one, with a one-line warning; one
+        CheckpointError if checkpoints exist but none is intact.
+        """
         pointer = self.root / "last"
-        if not pointer.exists():
+        named = pointer.read_text().strip() if pointer.is_file() else None
+        candidates = {p.name: p for p in self.root.glob("step_*") if p.is_dir()}
+        for aside in self.root.glob(".old_step_*"):  # a same-step save killed between its two renames
+            candidates.setdefault(aside.name[len(".old_") :], aside)
+        if named is None and not candidates:
             return None
-        folder = self.root / pointer.read_text().strip()
-        if not (folder / "state.pt").exists():
-            raise CheckpointError(f"{pointer} names {folder.name}, which has no state.pt")
-        return folder
+        problems = []
+        for name in sorted(candidates, reverse=True):
+            folder = candidates[name]
+            try:
+                load_checkpoint(folder)
+            except CheckpointError as err:
+                detail = str(err).splitlines()[0].replace(f"checkpoint {folder}: ", "")
+                problems.append(f"{name} is not intact ({textwrap.shorten(detail, 100)})")
+                continue
+            if name != named:
+                why = "; ".join(problems) or (f"`last` names {named}" if named else "`last` is missing")
+                if named is not None and named not in candidates:
+                    why = f"`last` names {named}, which does not exist" + (f"; {why}" if problems else "")
+                _log.warning("%s: %s; using %s, the newest intact checkpoint", self.root, why, folder.name)
+            return folder
+        raise CheckpointError(f"{self.root}: no intact checkpoint ({'; '.join(problems) or 'no step folder'})")
 
 
 def resolve_checkpoint(path: str | os.PathLike) -> Path:
@@ -181,7 +227,7 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
     for candidate in (path, path / "checkpoints"):
         if (candidate / "state.pt").exists():
             return candidate
-        if (candidate / "last").exists():
+        if (candidate / "last").exists() or any(candidate.glob("step_*")):
             found = Checkpointer(candidate).latest()
             if found is not None:
                 return found

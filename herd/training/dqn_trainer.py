@@ -16,6 +16,7 @@ improvement of its score is written to `checkpoints/best/`.
 
 from __future__ import annotations
 
+import logging
 import time
 from contextlib import nullcontext
 from pathlib import Path
@@ -49,6 +50,8 @@ from herd.training.checkpoint import (
     set_rng_state,
 )
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
+
+_log = logging.getLogger(__name__)
 
 
 def check_low_level(cfg: Any) -> None:
@@ -192,6 +195,8 @@ class DQNTrainer:
         self.frames, self.updates, self.episodes = counters["frames"], counters["updates"], counters["episodes"]
         if (folder / "buffer").exists():  # loaded by run() only if training goes on (0.7 GB at full size)
             self._buffer_dump = folder / "buffer"
+        else:  # an older checkpoint, fallen back to because the newest was not intact
+            _log.warning("%s has no replay buffer (only the newest checkpoint keeps one): it starts empty", folder)
         self._rng_to_restore = state["rng"]  # applied once the collector exists (building it draws numbers)
         self._episode_rng = state.get("episode_rng")
         self.resumed_from = folder

@@ -1,4 +1,6 @@
 import json
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -114,3 +116,74 @@ def test_best_is_replaced_whole_and_a_killed_swap_keeps_the_previous_best(tmp_pa
     other = {**CONFIG, "trainer": {**CONFIG["trainer"], "lr": 0.5}}
     with pytest.raises(CheckpointError, match="trainer.lr"):
         ckpt.best_score(expected_config=other)
+
+
+# --- a kill at any moment leaves a run that resumes from its newest intact checkpoint ------------------
+def _two_steps(root: Path) -> Checkpointer:
+    ckpt = Checkpointer(root)
+    for step in (10, 20):
+        ckpt.save(step, {"w": torch.full((1,), float(step))}, CONFIG, FakeBuffer())
+    return ckpt
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[:20])
+
+
+@pytest.mark.parametrize(
+    "kill_state",
+    ["last names a missing folder", "truncated state.pt", "truncated config.json", "no last, a leftover .tmp"],
+)
+def test_latest_falls_back_to_the_newest_intact_checkpoint(kill_state, tmp_path, caplog):
+    ckpt = _two_steps(tmp_path)
+    newest = tmp_path / "step_00000020"
+    if kill_state == "last names a missing folder":
+        shutil.rmtree(newest)
+    elif kill_state == "truncated state.pt":
+        _truncate(newest / "state.pt")
+    elif kill_state == "truncated config.json":
+        _truncate(newest / "config.json")
+    else:  # killed while writing step 30, before its rename, and the pointer lost
+        (tmp_path / ".tmp_step_00000030").mkdir()
+        (tmp_path / ".tmp_step_00000030" / "state.pt").write_bytes(b"half")
+        (tmp_path / "last").unlink()
+        newest = None
+    with caplog.at_level("WARNING", logger="herd.training.checkpoint"):
+        found = ckpt.latest()
+    want = "step_00000010" if newest is not None else "step_00000020"
+    assert found.name == want and load_checkpoint(found)[0]["w"].item() == float(want[-2:])
+    (record,) = [r for r in caplog.records if r.levelname == "WARNING"]
+    assert f"using {want}, the newest intact" in record.getMessage() and "\n" not in record.getMessage()
+    assert resolve_checkpoint(tmp_path) == found  # herd.evaluate <run> takes the same one
+
+
+def test_no_intact_checkpoint_is_one_clear_error(tmp_path):
+    ckpt = _two_steps(tmp_path)
+    for step in (10, 20):
+        _truncate(tmp_path / f"step_000000{step}" / "state.pt")
+    with pytest.raises(CheckpointError, match="no intact checkpoint"):
+        ckpt.latest()
+    assert Checkpointer(tmp_path / "fresh").latest() is None  # a new run starts from scratch
+
+
+def test_saving_a_step_again_never_destroys_its_only_good_copy(tmp_path, monkeypatch):
+    ckpt = _two_steps(tmp_path)
+    from herd.training import checkpoint
+
+    real_replace = os.replace
+
+    def killed_before_the_new_copy_goes_in(src, dst):
+        if Path(src).name == ".tmp_step_00000020":
+            raise KeyboardInterrupt  # stands in for SIGKILL at that moment
+        real_replace(src, dst)
+
+    monkeypatch.setattr(checkpoint.os, "replace", killed_before_the_new_copy_goes_in)
+    with pytest.raises(KeyboardInterrupt):
+        ckpt.save(20, {"w": torch.full((1,), 99.0)}, CONFIG, FakeBuffer())
+    monkeypatch.setattr(checkpoint.os, "replace", real_replace)
+    found = ckpt.latest()
+    assert load_checkpoint(found)[0]["w"].item() == 20.0  # the previous copy of step 20
+    assert (found / "buffer").is_dir()
+    ckpt.save(20, {"w": torch.full((1,), 21.0)}, CONFIG, FakeBuffer())  # the next save tidies up
+    assert load_checkpoint(ckpt.latest())[0]["w"].item() == 21.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["last", "step_00000010", "step_00000020"]

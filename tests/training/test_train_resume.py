@@ -348,3 +348,19 @@ def test_herd_train_refuses_the_diffusion_low_level_at_start_up(tmp_path):
     assert proc.returncode != 0
     assert "the diffusion and herd low levels are not available yet for training" in out, out
     assert "needs a path" not in out and not (tmp_path / "checkpoints").exists()
+
+
+def test_a_run_whose_newest_checkpoint_is_truncated_resumes_from_the_one_before(failed_eval, tmp_path, caplog):
+    import shutil
+
+    from herd.training.dqn_trainer import DQNTrainer
+
+    shutil.copytree(failed_eval[0] / "checkpoints", tmp_path / "checkpoints")
+    steps = sorted(p.name for p in (tmp_path / "checkpoints").glob("step_*"))
+    newest = tmp_path / "checkpoints" / steps[-1] / "state.pt"
+    newest.write_bytes(newest.read_bytes()[: newest.stat().st_size // 2])  # killed while the disk wrote it
+    with caplog.at_level("WARNING"):
+        trainer = DQNTrainer(_compose(*WITH_EVAL), tmp_path)
+    assert trainer.resumed_from.name == steps[-2] and trainer.frames == int(steps[-2][5:])
+    messages = " ".join(r.getMessage() for r in caplog.records)
+    assert f"{steps[-1]} is not intact" in messages and "no replay buffer" in messages
