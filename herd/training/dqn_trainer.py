@@ -207,6 +207,16 @@ class DQNTrainer:
             return torch.autocast("cuda", dtype=torch.bfloat16)
         return nullcontext()
 
+    def learn(self, updates: int) -> list[float]:
+        """`updates` Double DQN steps on uniform replay samples; returns their losses."""
+        losses = []
+        for _ in range(updates):
+            sample = self.buffer.sample().to(self.device)
+            with self._autocast():
+                losses.append(float(self.dqn.update(sample)))
+            self.updates += 1
+        return losses
+
     def run(self) -> dict[str, Any]:
         t = self.cfg.trainer
         target = int(t.total_steps) + int(t.learning_starts)
@@ -261,11 +271,7 @@ class DQNTrainer:
                 recent = (recent + done_eps)[-20:]
                 if self.frames > int(t.learning_starts):
                     self.egreedy.step(n)
-                    for _ in range(n * int(t.updates_per_step)):
-                        sample = self.buffer.sample().to(self.device)
-                        with self._autocast():
-                            losses.append(float(self.dqn.update(sample)))
-                        self.updates += 1
+                    losses += self.learn(n * int(t.updates_per_step))
                     collector.update_policy_weights_()
                 bar.update(n)
                 if self.frames >= next_log:
