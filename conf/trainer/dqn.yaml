@@ -25,5 +25,5 @@ eval_episodes: 10  # greedy episodes per layout in each periodic evaluation
 eval_seed: 1000  # stream seed of the periodic evaluation: held out from the test seed eval.seed
 progress_bar: true
 channels_last: false  # CUDA only
-bf16: false  # CUDA only: autocast the Q-network in bfloat16
+bf16: false  # autocast the Q-network's forward passes and the loss in bfloat16 (for CUDA; CPU runs it, slowly)
 max_wall_minutes: 0  # > 0: checkpoint and stop after this many minutes (resume by running again)

@@ -43,7 +43,7 @@ class DoubleDQN:
     updater: HardUpdate
     optimizer: torch.optim.Optimizer
     grad_clip: float
-    amp_dtype: torch.dtype | None = None  # e.g. torch.bfloat16: autocast around the forward passes
+    amp_dtype: torch.dtype | None = None  # e.g. torch.bfloat16: autocast the forward passes and loss, not the step
 
     def update(self, batch: TensorDictBase) -> torch.Tensor:
         """One gradient step on a sampled batch (the loss writes `td_error` into it); returns the loss."""

@@ -65,6 +65,7 @@ def build_qnet(cfg: Any, device: torch.device) -> torch.nn.Module:
 
 
 def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
+    """Double DQN of the reference; trainer.bf16 autocasts its forward passes and loss (on the batch's device)."""
     t = cfg.trainer
     return make_double_dqn(
         net,
@@ -74,11 +75,15 @@ def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
         momentum=t.momentum,
         weight_decay=t.weight_decay,
         grad_clip=t.grad_clip,
+        amp_dtype=torch.bfloat16 if t.bf16 else None,
     )
 
 
-def build_exploration(cfg: Any, dqn: DoubleDQN) -> tuple[TensorDictSequential, EGreedyModule]:
-    """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up."""
+def build_exploration(cfg: Any, dqn: DoubleDQN, device: torch.device) -> tuple[TensorDictSequential, EGreedyModule]:
+    """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up.
+
+    The module lives on the policy's device, so its epsilon and random actions meet the actor's there.
+    """
     t = cfg.trainer
     egreedy = EGreedyModule(
         spec=Categorical(NUM_ACTIONS),
@@ -86,6 +91,7 @@ def build_exploration(cfg: Any, dqn: DoubleDQN) -> tuple[TensorDictSequential, E
         eps_end=t.eps_end,
         annealing_num_steps=t.eps_steps,
         action_key="action",
+        device=device,
     )
     return TensorDictSequential(dqn.actor, egreedy), egreedy
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import logging
 import time
-from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -120,7 +119,7 @@ class DQNTrainer:
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
         self.dqn = build_dqn(cfg, self.net)
-        self.policy, self.egreedy = build_exploration(cfg, self.dqn)
+        self.policy, self.egreedy = build_exploration(cfg, self.dqn, self.device)
         self.buffer = build_buffer(cfg)
         self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
         self.validator = PeriodicEval(cfg, self.net, self.device) if int(t.eval_every) > 0 else None
@@ -202,18 +201,16 @@ class DQNTrainer:
         self.resumed_from = folder
 
     # --- training -----------------------------------------------------------------------------
-    def _autocast(self):
-        if self.device.type == "cuda" and self.cfg.trainer.bf16:
-            return torch.autocast("cuda", dtype=torch.bfloat16)
-        return nullcontext()
-
     def learn(self, updates: int) -> list[float]:
-        """`updates` Double DQN steps on uniform replay samples; returns their losses."""
+        """`updates` Double DQN steps on uniform replay samples; returns their losses.
+
+        With trainer.bf16, DoubleDQN.update autocasts the forward passes and the loss only: backward,
+        clipping and the SGD step stay in float32.
+        """
         losses = []
         for _ in range(updates):
             sample = self.buffer.sample().to(self.device)
-            with self._autocast():
-                losses.append(float(self.dqn.update(sample)))
+            losses.append(float(self.dqn.update(sample)))
             self.updates += 1
         return losses
 

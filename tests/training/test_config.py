@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -96,7 +97,7 @@ def test_epsilon_anneals_linearly_after_the_warm_up():
     from herd.training.builders import build_dqn
 
     cfg = _compose("trainer.eps_steps=100")
-    _, egreedy = build_exploration(cfg, build_dqn(cfg, make_qnet("lite")))
+    _, egreedy = build_exploration(cfg, build_dqn(cfg, make_qnet("lite")), torch.device("cpu"))
     assert float(egreedy.eps) == 1.0
     egreedy.step(50)
     assert float(egreedy.eps) == pytest.approx(1.0 - 0.5 * 0.99, abs=1e-5)  # float32 steps
