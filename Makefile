@@ -5,20 +5,25 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEVSTAMP := $(VENV)/.installed-dev
 PIP := $(BIN)/pip install -q --disable-pip-version-check
+# pipefail: a failed pip install fails make even though its output goes through a filter (and sed, unlike
+# grep -v, succeeds when it has nothing left to print).
+SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -ec
+FILTER := sed '/is ignored/d'
 
 .PHONY: run demo test lint format bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	# the CPU wheel first and pinned exactly, so nothing can pull a CUDA build
-	$(PIP) torch==2.13.0 2>&1 | grep -v "is ignored" || true
+	$(PIP) torch==2.13.0 2>&1 | $(FILTER)
 	$(BIN)/python -c "import torch; assert torch.__version__.startswith('2.13.0'), torch.__version__"
-	$(PIP) -e . 2>&1 | grep -v "is ignored" || true
+	$(PIP) -e . 2>&1 | $(FILTER)
 	$(BIN)/python -c "import herd, torchrl, pymunk"
 	touch $@
 
 $(DEVSTAMP): $(STAMP)
-	$(PIP) -e '.[dev,sweep,tensorboard]' 2>&1 | grep -v "is ignored" || true
+	$(PIP) -e '.[dev,sweep,tensorboard]' 2>&1 | $(FILTER)
 	$(BIN)/python -c "import pytest"
 	touch $@
 
