@@ -17,6 +17,7 @@ eval:
   seed: 1  # the reference protocol: one RandomState(1) stream per layout, its first reset skipped
   videos: 1  # episodes per layout written to video (0: none)
   baselines: []  # also evaluate these on the same seeds: random
+  overwrite: false  # a re-run shows the results already in eval/step_XXXXXXXX/ (true: evaluates again)
 
 hydra:
   job:
@@ -26,7 +27,7 @@ hydra:
         kv_sep: "="
         item_sep: ","
         exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes, trainer.threads,
-          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.baselines]
+          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.baselines, eval.overwrite]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   run:
     dir: runs/${name}/${hydra:job.override_dirname}

@@ -3,31 +3,154 @@
     python -m herd.evaluate runs/sam/+experiment=sam,env=small_empty --episodes 20 --baseline random
 
 The policy is rebuilt from the config stored in the checkpoint; every policy compared sees the same
-layouts (one seeded stream per layout, reference protocol).
+layouts (one seeded stream per layout, reference protocol). Results go to one folder per checkpoint,
+`<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `--out`; a folder that
+already holds results is refused unless `--overwrite` is given.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
+import shutil
+import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
 from omegaconf import OmegaConf
+from tqdm import tqdm
 
-from herd.evaluation.episodes import random_policy, run_episodes, table, write_results
+from herd.envs import LAYOUTS
+from herd.evaluation.episodes import Policy, random_policy, run_episodes, table, write_results
 from herd.models import make_qnet
 from herd.models.dqn import make_qvalue_actor
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
+from herd.training.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
+
+BASELINES = ("random",)
+RESULTS = ("episodes.csv", "summary.json", "table.md", "videos")  # what write_results and the GIFs leave
+PROG = "python -m herd.evaluate"
 
 
 def checkpoint_policy(folder: Path) -> tuple[torch.nn.Module, dict]:
-    """(greedy Q actor, stored config) from a checkpoint folder."""
+    """(greedy Q actor, stored config) from a checkpoint folder; one CheckpointError if they do not fit."""
     state, config = load_checkpoint(folder)
-    net = make_qnet(config["qnet"]["name"], **(config["qnet"].get("kwargs") or {}))
-    net.load_state_dict(state["qnet"])
+    try:
+        net = make_qnet(config["qnet"]["name"], **(config["qnet"].get("kwargs") or {}))
+        net.load_state_dict(state["qnet"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as err:
+        detail = textwrap.shorten(" ".join(str(err).split()), 160) or type(err).__name__
+        raise CheckpointError(f"checkpoint {folder}: its weights do not fit its config's qnet ({detail})") from None
     net.eval()
     return make_qvalue_actor(net), config
+
+
+def default_out_dir(folder: Path) -> Path:
+    """`<run>/eval/<step folder name>`, and `<run>/eval/best_step_XXXXXXXX` for `best` (its step)."""
+    name = folder.name.removeprefix(".old_")  # a step folder latest() found set aside by a killed save
+    if name == "best":
+        with contextlib.suppress(OSError, ValueError, KeyError):  # no readable score: plain `best`
+            name = f"best_step_{int(json.loads((folder / 'score.json').read_text())['step']):08d}"
+    return folder.parent.parent / "eval" / name
+
+
+def held_results(out_dir: Path) -> list[str]:
+    """The result files (and the videos folder) already in `out_dir`."""
+    return [name for name in RESULTS if (out_dir / name).exists()]
+
+
+@dataclass
+class Evaluation:
+    """One evaluation with every input checked, so that nothing fails once episodes have started."""
+
+    policies: dict[str, Policy]
+    config: dict
+    layouts: list[str]
+    episodes: int
+    seed: int
+    videos: int
+    out_dir: Path
+    overwrite: bool = False
+
+    def run(self, progress: bool = True) -> dict[str, Any]:
+        """Play every policy on every layout (a tqdm bar on stderr), write the results; returns the summary."""
+        if self.overwrite:  # asked for: no stale episode or GIF of the previous results stays beside the new
+            for name in held_results(self.out_dir):
+                path = self.out_dir / name
+                shutil.rmtree(path) if path.is_dir() else path.unlink()
+        env_cfg = OmegaConf.create(self.config)
+        total = len(self.policies) * len(self.layouts) * self.episodes
+        rows = []
+        with tqdm(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar:
+            for name, policy in self.policies.items():
+                for layout in self.layouts:
+                    bar.set_postfix(policy=name, layout=layout)
+                    rows += run_episodes(
+                        policy,
+                        env_cfg,
+                        layout,
+                        self.episodes,
+                        self.seed,
+                        self.out_dir / "videos",
+                        self.videos,
+                        name,
+                        on_episode=lambda: bar.update(1),
+                    )
+        return write_results(rows, self.out_dir)
+
+    def written(self) -> str:
+        """The line that says where the results are."""
+        return f"results written to {self.out_dir} (episodes.csv, summary.json, table.md)"
+
+
+def prepare(
+    checkpoint: str | Path | None,
+    layouts: list[str] | None = None,
+    episodes: int | None = None,
+    seed: int | None = None,
+    baselines: tuple[str, ...] = (),
+    out_dir: Path | None = None,
+    videos: int | None = None,
+    config: dict | None = None,
+    overwrite: bool = False,
+) -> Evaluation:
+    """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError."""
+    if episodes is not None and episodes < 1:
+        raise ValueError(f"episodes must be positive, got {episodes}")
+    for name in baselines:
+        if name not in BASELINES:
+            raise ValueError(f"unknown baseline {name!r}; available: {', '.join(BASELINES)}")
+    policies: dict[str, Policy] = {}
+    if checkpoint is not None:
+        folder = resolve_checkpoint(checkpoint)
+        actor, config = checkpoint_policy(folder)
+        policies["dqn"] = actor
+        out_dir = out_dir or default_out_dir(folder)
+    if config is None:
+        raise ValueError("evaluate needs a checkpoint or a config")
+    ev = config.get("eval", {})
+    layouts = list(layouts or ev.get("layouts", [config["env"]["layout"]]))
+    for layout in layouts:
+        if layout not in LAYOUTS:
+            raise ValueError(f"unknown layout {layout!r}; available: {', '.join(LAYOUTS)}")
+    if episodes is None:  # the run's eval.episodes (0 there only means that training skipped it), else 20
+        episodes = int(ev.get("episodes", 0)) or 20
+    seed = int(ev.get("seed", 1)) if seed is None else seed
+    videos = int(ev.get("videos", 0)) if videos is None else videos
+    if videos < 0:
+        raise ValueError(f"videos must be >= 0, got {videos}")
+    out_dir = Path(out_dir or "outputs/eval")
+    held = held_results(out_dir)
+    if held and not overwrite:
+        raise FileExistsError(
+            f"{out_dir} already holds results ({', '.join(held)}); replace them with --overwrite "
+            "(herd.train: eval.overwrite=true) or write elsewhere with --out"
+        )
+    for name in baselines:
+        policies[name] = random_policy(seed)
+    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite)
 
 
 def evaluate(
@@ -39,50 +162,46 @@ def evaluate(
     out_dir: Path | None = None,
     videos: int | None = None,
     config: dict | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
 ) -> dict[str, Any]:
     """Run the checkpoint's greedy policy and the named baselines; returns the summary."""
-    policies = {}
-    if checkpoint is not None:
-        folder = resolve_checkpoint(checkpoint)
-        actor, config = checkpoint_policy(folder)
-        policies["dqn"] = actor
-        out_dir = out_dir or folder.parent.parent / ("eval_best" if folder.name == "best" else "eval")
-    if config is None:
-        raise ValueError("evaluate needs a checkpoint or a config")
-    ev = config.get("eval", {})
-    layouts = layouts or list(ev.get("layouts", [config["env"]["layout"]]))
-    episodes = episodes or int(ev.get("episodes", 20))
-    seed = int(ev.get("seed", 1)) if seed is None else seed
-    videos = int(ev.get("videos", 0)) if videos is None else videos
-    out_dir = Path(out_dir or "outputs/eval")
-    for name in baselines:
-        if name != "random":
-            raise ValueError(f"unknown baseline {name!r}; available: random")
-        policies["random"] = random_policy(seed)
-    env_cfg = OmegaConf.create(config)
-    rows = []
-    for name, policy in policies.items():
-        for layout in layouts:
-            rows += run_episodes(policy, env_cfg, layout, episodes, seed, out_dir / "videos", videos, name)
-    return write_results(rows, out_dir)
+    plan = prepare(checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite)
+    return plan.run(progress)
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("checkpoint", help="a run folder, its checkpoints/ folder, a step_* or the best folder")
-    parser.add_argument("--layout", action="append", help="repeatable; default: the run's eval.layouts")
+    parser.add_argument("--layout", action="append", choices=LAYOUTS, help="repeatable; default: eval.layouts")
     parser.add_argument("--episodes", type=int, help="per layout (default: the run's eval.episodes, 20)")
     parser.add_argument("--seed", type=int, help="evaluation stream seed (default: the run's eval.seed, 1)")
-    parser.add_argument("--baseline", action="append", default=[], help="also evaluate: random")
+    parser.add_argument("--baseline", action="append", default=[], choices=BASELINES, help="also evaluate these")
     parser.add_argument("--videos", type=int, help="episodes per layout and policy written as GIF")
-    parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval, <run>/eval_best for best)")
+    parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval/<step folder name>)")
+    parser.add_argument("--overwrite", action="store_true", help="replace results already in the output folder")
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
-    summary = evaluate(
-        args.checkpoint, args.layout, args.episodes, args.seed, tuple(args.baseline), args.out, args.videos
-    )
-    print(table(summary))
+    if args.videos is not None and args.videos < 0:
+        parser.error(f"--videos must be >= 0, got {args.videos}")
+    try:
+        plan = prepare(
+            args.checkpoint,
+            args.layout,
+            args.episodes,
+            args.seed,
+            tuple(args.baseline),
+            args.out,
+            args.videos,
+            overwrite=args.overwrite,
+        )
+    except (CheckpointError, ValueError, FileExistsError) as err:
+        parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")
+    print(table(plan.run()))
+    print(plan.written())
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """Train the spatial-action-map Double DQN (`python -m herd.train +experiment=sam env=small_empty`).
 
 The run folder (runs/<name>/<overrides>) is deterministic, so running the same command again resumes
-from its last checkpoint; at the end the greedy policy of `last` is evaluated on `eval.layouts` (`eval/`),
-and so is `checkpoints/best` (`eval_best/`), the best periodic evaluation, on the same test seeds.
+from its last checkpoint; at the end the greedy policy of `last` is evaluated on `eval.layouts`
+(`eval/step_XXXXXXXX/`), and so is `checkpoints/best` (`eval/best_step_XXXXXXXX/`), the best periodic
+evaluation, on the same test seeds: the folders `python -m herd.evaluate` writes for those checkpoints.
 """
 
 from __future__ import annotations
@@ -38,8 +39,6 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
 
 
 def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
-    from herd.evaluate import evaluate
-    from herd.evaluation.episodes import table
     from herd.training.checkpoint import Checkpointer
 
     if trainer.resumed_from is not None:
@@ -48,21 +47,45 @@ def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
     print(json.dumps(result))
     ev = cfg.eval
     if result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
-        layouts = [str(layout) for layout in ev.layouts]
-        summary = evaluate(run_dir, layouts, ev.episodes, ev.seed, tuple(ev.get("baselines", [])), videos=ev.videos)
-        print(f"test episodes (eval.seed={ev.seed}), last checkpoint (step {result['frames']}):")
-        print(table(summary))
-        log_eval(trainer.logger, summary, step=result["frames"])
-        result["eval"] = summary
+        heading = f"test episodes (eval.seed={ev.seed}), last checkpoint (step {result['frames']})"
+        baselines = tuple(ev.get("baselines", []))
+        result["eval"] = _final_evaluation(trainer, cfg, run_dir, heading, "eval", baselines, result["frames"])
         best = Checkpointer(run_dir / "checkpoints").best()
         if best is not None:  # baselines are left out: their episodes are the ones in the table above
             step = json.loads((best / "score.json").read_text())["step"]
-            summary = evaluate(best, layouts, ev.episodes, ev.seed, out_dir=run_dir / "eval_best", videos=ev.videos)
-            print(f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on trainer.eval_seed):")
-            print(table(summary))
-            log_eval(trainer.logger, summary, step=result["frames"], prefix="eval_best")
-            result["eval_best"] = summary
+            heading = f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on trainer.eval_seed)"
+            result["eval_best"] = _final_evaluation(trainer, cfg, best, heading, "eval_best", (), result["frames"])
     return result
+
+
+def _final_evaluation(
+    trainer, cfg: DictConfig, checkpoint: Path, heading: str, prefix: str, baselines: tuple[str, ...], step: int
+) -> dict:
+    """Evaluate into herd.evaluate's folder for the checkpoint (eval/step_XXXXXXXX, eval/best_step_XXXXXXXX).
+
+    A re-run finds that folder complete and shows the stored results instead of overwriting them
+    (`eval.overwrite=true` evaluates again); only new results are logged.
+    """
+    from herd.evaluate import default_out_dir, held_results, prepare
+    from herd.evaluation.episodes import table
+    from herd.training.checkpoint import resolve_checkpoint
+
+    ev = cfg.eval
+    folder = resolve_checkpoint(checkpoint)
+    out_dir, overwrite = default_out_dir(folder), bool(ev.get("overwrite", False))
+    if not overwrite and held_results(out_dir) and (out_dir / "summary.json").is_file():
+        print(f"{heading}, kept from {out_dir} (not evaluated again; eval.overwrite=true replaces it):")
+        summary = json.loads((out_dir / "summary.json").read_text())
+        print(table(summary))
+        return summary
+    layouts = [str(layout) for layout in ev.layouts]
+    plan = prepare(folder, layouts, int(ev.episodes), int(ev.seed), baselines, out_dir, int(ev.videos), None, overwrite)
+    summary = plan.run(progress=bool(cfg.trainer.progress_bar))
+    print(f"{heading}:")
+    print(table(summary))
+    print(plan.written())
+    log_eval(trainer.logger, summary, step=step, prefix=prefix)
+    return summary
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")

@@ -47,8 +47,9 @@ def run_episodes(
     videos: int = 0,
     policy_name: str = "policy",
     max_steps: int = 100_000,
+    on_episode: Callable[[], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """One row per episode: boxes delivered, robot distance, odometry, steps, reward."""
+    """One row per episode: boxes delivered, robot distance, odometry, steps, reward; `on_episode` after each."""
     if episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
     env = make_env(env_cfg, layout=layout)
@@ -81,6 +82,8 @@ def run_episodes(
             if writer is not None:
                 writer.close()
             rows.append({"policy": policy_name, "layout": layout, "episode": episode, **totals})
+            if on_episode is not None:
+                on_episode()
     env.close()
     return rows
 

@@ -248,7 +248,8 @@ def load_checkpoint(folder: str | os.PathLike, expected_config: dict | None = No
     try:
         state = torch.load(folder / "state.pt", weights_only=True, map_location="cpu")
     except Exception as err:  # torch raises several types for truncated or foreign files
-        raise CheckpointError(f"checkpoint {folder}: state.pt is corrupt or not a herd checkpoint ({err})") from None
+        detail = str(err).strip().splitlines()[0].split(". ")[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"checkpoint {folder}: state.pt is corrupt or not a herd checkpoint ({detail})") from None
     if expected_config is not None:
         _check_config(folder, config, expected_config)
     return state, config

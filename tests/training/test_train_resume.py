@@ -84,7 +84,7 @@ def test_run_folder_has_logs_eval_and_a_self_describing_checkpoint(uninterrupted
     assert set(state) >= {"qnet", "loss", "optimizer", "updater", "egreedy", "counters", "rng"}
     assert list((uninterrupted / "logs").rglob("*.csv")), "no CSV metrics written"
     assert list((uninterrupted / "logs").rglob("eval/dqn/small_empty/boxes_mean.csv")), "no eval/ metrics logged"
-    summary = json.loads((uninterrupted / "eval" / "summary.json").read_text())
+    summary = json.loads((uninterrupted / "eval" / "step_00000116" / "summary.json").read_text())
     assert summary["dqn"]["small_empty"]["episodes"] == 1
 
 
@@ -163,7 +163,8 @@ def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tm
         "env.inactivity_cutoff=3",
         f"hydra.run.dir={tmp_path}",
     )
-    summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
+    (folder,) = (tmp_path / "eval").glob("step_*")  # the final step's folder, as herd.evaluate names it
+    summary = json.loads((folder / "summary.json").read_text())
     assert sorted(summary["dqn"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
     _, config = load_checkpoint(resolve_checkpoint(tmp_path))
     assert config["env"]["layout"] == "large_mixed" and config["reward"]["progress"] == "max"
@@ -220,7 +221,9 @@ def test_final_evaluation_reports_last_and_best_on_the_test_seeds(with_eval, tmp
     step = json.loads((run_dir / "checkpoints" / "best" / "score.json").read_text())["step"]
     assert "last checkpoint (step 116)" in out and f"best checkpoint (step {step}," in out
     assert out.count("| dqn | small_empty |") == 2
-    assert json.loads((run_dir / "eval_best" / "summary.json").read_text())["dqn"]["small_empty"]["episodes"] == 1
+    best_eval = run_dir / "eval" / f"best_step_{step:08d}" / "summary.json"
+    assert json.loads(best_eval.read_text())["dqn"]["small_empty"]["episodes"] == 1
+    assert f"results written to {run_dir / 'eval' / 'step_00000116'}" in out
     assert _logged(run_dir, "eval_best/dqn/small_empty/boxes_mean")
     evaluate_main([str(run_dir / "checkpoints" / "best"), "--episodes", "1", "--out", str(tmp_path)])
     assert (tmp_path / "episodes.csv").read_text().count("\n") == 2
@@ -283,13 +286,13 @@ def failed_eval(tmp_path_factory) -> tuple[Path, list]:
     import herd.evaluate
     from herd.train import train
 
-    def broken_evaluate(*args, **kwargs):
+    def broken_prepare(*args, **kwargs):
         raise RuntimeError("evaluation failed")
 
     run_dir = tmp_path_factory.mktemp("failed_eval")
     with pytest.MonkeyPatch.context() as mp:
         built = _spy_loggers(mp)
-        mp.setattr(herd.evaluate, "evaluate", broken_evaluate)
+        mp.setattr(herd.evaluate, "prepare", broken_prepare)
         with pytest.raises(RuntimeError, match="evaluation failed"):
             train(_compose(*WITH_EVAL), run_dir)
     return run_dir, built
@@ -311,6 +314,9 @@ def test_a_rerun_logs_its_evaluation_with_its_one_logger_and_closes_it(failed_ev
     result = train(_compose(*WITH_EVAL), tmp_path)
     assert result["finished"] and result["eval"]["dqn"]["small_empty"]["episodes"] == 1 and result["eval_best"]
     assert len(built) == 1 and _closed(built[0])
+    best_step = json.loads((tmp_path / "checkpoints" / "best" / "score.json").read_text())["step"]
+    for name in ("step_00000116", f"best_step_{best_step:08d}"):  # herd.evaluate's folders for them
+        assert (tmp_path / "eval" / name / "summary.json").is_file()
     assert _logged(tmp_path, "eval/dqn/small_empty/boxes_mean") and _logged(
         tmp_path, "eval_best/dqn/small_empty/boxes_mean"
     )
@@ -364,3 +370,26 @@ def test_a_run_whose_newest_checkpoint_is_truncated_resumes_from_the_one_before(
     assert trainer.resumed_from.name == steps[-2] and trainer.frames == int(steps[-2][5:])
     messages = " ".join(r.getMessage() for r in caplog.records)
     assert f"{steps[-1]} is not intact" in messages and "no replay buffer" in messages
+
+
+def test_a_rerun_shows_the_stored_evaluation_instead_of_overwriting_it(failed_eval, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    import herd.evaluate
+    from herd.train import train
+
+    shutil.copytree(failed_eval[0], tmp_path, dirs_exist_ok=True)
+    first = train(_compose(*WITH_EVAL), tmp_path)
+    stored = (tmp_path / "eval" / "step_00000116" / "summary.json").read_text()
+    capsys.readouterr()
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("evaluated again")
+
+    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+    again = train(_compose(*WITH_EVAL, "eval.episodes=3"), tmp_path)  # other eval options: still not redone
+    out = capsys.readouterr().out
+    assert again["eval"] == first["eval"] and again["eval_best"] == first["eval_best"]
+    assert f"last checkpoint (step 116), kept from {tmp_path / 'eval' / 'step_00000116'}" in out
+    assert "eval.overwrite=true" in out and out.count("| dqn | small_empty |") == 2
+    assert (tmp_path / "eval" / "step_00000116" / "summary.json").read_text() == stored

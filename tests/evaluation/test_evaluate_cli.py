@@ -1,0 +1,130 @@
+"""herd.evaluate: one output folder per checkpoint, never overwritten silently, bad input in one line first."""
+
+import json
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+import herd.evaluate
+from herd.evaluate import evaluate, main
+from herd.models import make_qnet
+from herd.training.checkpoint import Checkpointer
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+PROG = "python -m herd.evaluate"
+
+
+def _config(*overrides: str) -> dict:
+    with initialize_config_dir(version_base="1.3", config_dir=CONF):
+        cfg = compose(
+            "config",
+            overrides=["+experiment=sam", "env.inactivity_cutoff=2", "eval.episodes=1", "eval.videos=0", *overrides],
+        )
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
+@pytest.fixture
+def run(tmp_path) -> Path:
+    """A run folder with checkpoints at steps 10 and 20 and a best from step 10 (untrained lite nets)."""
+    ckpt, config = Checkpointer(tmp_path / "checkpoints"), _config()
+    for step in (10, 20):
+        ckpt.save(step, {"qnet": make_qnet("lite").state_dict()}, config)
+    score = {"step": 10, "boxes": 0.0, "distance": 1.0, "episodes": 1, "layouts": ["small_empty"], "eval_seed": 1000}
+    ckpt.save_best({"qnet": make_qnet("lite").state_dict()}, config, score)
+    return tmp_path
+
+
+@pytest.fixture
+def no_episodes(monkeypatch):
+    """Any episode that starts fails the test: the checks must all come first."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("an episode ran before the arguments were checked")
+
+    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+
+
+def test_each_checkpoint_is_evaluated_into_a_folder_named_after_its_step(run, capsys):
+    main([str(run / "checkpoints" / "step_00000010")])
+    main([str(run)])  # the run folder: its newest step
+    main([str(run / "checkpoints" / "best")])
+    out = capsys.readouterr()
+    for name in ("step_00000010", "step_00000020", "best_step_00000010"):
+        folder = run / "eval" / name
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["dqn"]["small_empty"]["episodes"] == 1
+        assert f"results written to {folder}" in out.out
+    assert sorted(p.name for p in (run / "eval").iterdir()) == ["best_step_00000010", "step_00000010", "step_00000020"]
+    assert "episodes" in out.err and "1/1" in out.err  # the tqdm bar, on stderr
+
+
+def test_results_are_never_overwritten_silently(run, capsys):
+    main([str(run), "--episodes", "1"])
+    summary = run / "eval" / "step_00000020" / "summary.json"
+    before = summary.read_text()
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(run), "--episodes", "2"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 1 and summary.read_text() == before
+    assert err.count("\n") == 1 and f"{run / 'eval' / 'step_00000020'} already holds results" in err
+    assert "--overwrite" in err
+    with pytest.raises(FileExistsError, match="already holds results"):
+        evaluate(run, episodes=1)
+    main([str(run), "--episodes", "2", "--overwrite"])
+    assert json.loads(summary.read_text())["dqn"]["small_empty"]["episodes"] == 2
+
+
+def _corrupt(run: Path) -> Path:
+    for folder in (run / "checkpoints").glob("step_*"):
+        state = folder / "state.pt"
+        state.write_bytes(state.read_bytes()[:100])
+    return run
+
+
+def _another_net(run: Path) -> Path:
+    folder = Checkpointer(run / "checkpoints").save(30, {"qnet": make_qnet("lite").state_dict()}, _config("qnet=paper"))
+    return folder
+
+
+@pytest.mark.parametrize(
+    ("argv", "code", "says"),
+    [
+        (["{run}", "--baseline", "greedy"], 2, "invalid choice: 'greedy'"),
+        (["{run}", "--layout", "small_empty", "--layout", "nowhere"], 2, "invalid choice: 'nowhere'"),
+        (["{run}", "--episodes", "0"], 2, "--episodes must be positive"),
+        (["{run}/no_such_folder"], 1, "no checkpoint found"),
+        (["corrupt"], 1, "no intact checkpoint"),
+        (["corrupt/checkpoints/step_00000010"], 1, "state.pt is corrupt"),
+        (["another net"], 1, "its weights do not fit its config's qnet"),
+    ],
+)
+def test_bad_input_is_one_line_before_any_episode(argv, code, says, run, no_episodes, capsys):
+    if argv == ["corrupt"]:
+        argv = [str(_corrupt(run))]
+    elif argv == ["corrupt/checkpoints/step_00000010"]:
+        argv = [str(_corrupt(run) / "checkpoints" / "step_00000010")]
+    elif argv == ["another net"]:
+        argv = [str(_another_net(run))]
+    else:
+        argv = [a.format(run=run) for a in argv]
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_info.value.code == code and "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"{PROG}: error:") and says in last, err
+    if code == 1:
+        assert err.count("\n") == 1, err
+    assert not (run / "eval").exists()
+
+
+def test_evaluate_from_python_refuses_zero_episodes_and_unknown_layouts(run, no_episodes):
+    with pytest.raises(ValueError, match="episodes must be positive, got 0"):
+        evaluate(run, episodes=0)
+    with pytest.raises(ValueError, match="unknown layout 'nowhere'"):
+        evaluate(run, layouts=["small_empty", "nowhere"], episodes=1)
+    with pytest.raises(ValueError, match="unknown baseline 'greedy'"):
+        evaluate(run, episodes=1, baselines=("greedy",))
