@@ -20,14 +20,16 @@ from pathlib import Path
 from typing import Any
 
 import torch
+import yaml
 from omegaconf import OmegaConf
 from tqdm import tqdm
 
-from herd.envs import LAYOUTS
+from herd.envs import LAYOUTS, resolve_env_config
 from herd.evaluation.episodes import Policy, random_policy, run_episodes, table, write_results
 from herd.models import make_qnet
 from herd.models.dqn import make_qvalue_actor
 from herd.training.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
+from herd.world.config import WorldConfig
 
 BASELINES = ("random",)
 RESULTS = ("episodes.csv", "summary.json", "table.md", "videos")  # what write_results and the GIFs leave
@@ -54,6 +56,49 @@ def default_out_dir(folder: Path) -> Path:
         with contextlib.suppress(OSError, ValueError, KeyError):  # no readable score: plain `best`
             name = f"best_step_{int(json.loads((folder / 'score.json').read_text())['step']):08d}"
     return folder.parent.parent / "eval" / name
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """`KEY=VALUE` strings (dotted keys, YAML values) as a dict; one ValueError for a malformed one."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set expects KEY=VALUE (e.g. env.controller.stop_rule=main), got {item!r}")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def apply_overrides(config: dict, overrides: dict[str, Any]) -> dict:
+    """A copy of a checkpoint's config with existing dotted keys replaced (an unknown key is an error).
+
+    Why: the same policy can then be evaluated under another world option, e.g. the other stop rule.
+    """
+    cfg = OmegaConf.create(config)
+    for key, value in overrides.items():
+        if OmegaConf.select(cfg, key, default=_MISSING) is _MISSING and not _world_field(key):
+            raise ValueError(f"--set {key}: no such key in the checkpoint's config")
+        OmegaConf.update(cfg, key, value, force_add=True)
+    out = OmegaConf.to_container(cfg, resolve=True)
+    for layout in out.get("eval", {}).get("layouts", []) or [out["env"]["layout"]]:
+        resolve_env_config(out, layout=layout)  # a bad value fails here, before any episode
+    return out
+
+
+def _world_field(key: str) -> bool:
+    """True for `env.<world option>`: checkpoints written before an option existed lack its key."""
+    parts = key.split(".")
+    if parts[0] != "env" or len(parts) < 2:
+        return False
+    node: Any = WorldConfig()
+    for part in parts[1:]:
+        if not hasattr(node, part):
+            return False
+        node = getattr(node, part)
+    return True
+
+
+_MISSING = object()
 
 
 def held_results(out_dir: Path) -> list[str]:
@@ -115,8 +160,13 @@ def prepare(
     videos: int | None = None,
     config: dict | None = None,
     overwrite: bool = False,
+    overrides: dict[str, Any] | None = None,
 ) -> Evaluation:
-    """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError."""
+    """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError.
+
+    `overrides` replaces dotted keys of the stored config (`{"env.controller.stop_rule": "main"}`); the
+    default output folder then names them.
+    """
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
     for name in baselines:
@@ -130,6 +180,10 @@ def prepare(
         out_dir = out_dir or default_out_dir(folder)
     if config is None:
         raise ValueError("evaluate needs a checkpoint or a config")
+    if overrides:
+        config = apply_overrides(config, overrides)
+        if checkpoint is not None and out_dir == default_out_dir(folder):
+            out_dir = out_dir.with_name(out_dir.name + "+" + ",".join(f"{k}={v}" for k, v in overrides.items()))
     ev = config.get("eval", {})
     layouts = list(layouts or ev.get("layouts", [config["env"]["layout"]]))
     for layout in layouts:
@@ -164,9 +218,10 @@ def evaluate(
     config: dict | None = None,
     overwrite: bool = False,
     progress: bool = True,
+    overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run the checkpoint's greedy policy and the named baselines; returns the summary."""
-    plan = prepare(checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite)
+    plan = prepare(checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite, overrides)
     return plan.run(progress)
 
 
@@ -182,12 +237,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--videos", type=int, help="episodes per layout and policy written as GIF")
     parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval/<step folder name>)")
     parser.add_argument("--overwrite", action="store_true", help="replace results already in the output folder")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="replace a key of the checkpoint's config, e.g. env.controller.stop_rule=main (repeatable)",
+    )
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos is not None and args.videos < 0:
         parser.error(f"--videos must be >= 0, got {args.videos}")
     try:
+        overrides = parse_overrides(args.set)
         plan = prepare(
             args.checkpoint,
             args.layout,
@@ -197,6 +260,7 @@ def main(argv: list[str] | None = None) -> None:
             args.out,
             args.videos,
             overwrite=args.overwrite,
+            overrides=overrides,
         )
     except (CheckpointError, ValueError, FileExistsError) as err:
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")

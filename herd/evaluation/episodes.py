@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -81,6 +82,8 @@ def run_episodes(
                 td = nxt.clone()
             if writer is not None:
                 writer.close()
+            # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
+            totals["success"] = int(env.world.num_boxes_left == 0)
             rows.append({"policy": policy_name, "layout": layout, "episode": episode, **totals})
             if on_episode is not None:
                 on_episode()
@@ -100,20 +103,50 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, f
             for m in METRICS:
                 values = np.array([r[m] for r in sel], dtype=float)
                 stats[f"{m}_mean"], stats[f"{m}_std"] = float(values.mean()), float(values.std())
+            if all("success" in r for r in sel):
+                stats.update(success_split(sel))
             layouts[layout] = stats
     return out
 
 
+def success_split(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Success rate and mean distance of successful and of failed episodes (nan where there are none).
+
+    A failed episode ends by inactivity, 100 steps without a delivery, so it drives far more than a
+    successful one: the split says whether a long mean distance is slow delivery or failure.
+    """
+    ok = [float(r["distance"]) for r in rows if r["success"]]
+    failed = [float(r["distance"]) for r in rows if not r["success"]]
+    return {
+        "success_rate": len(ok) / len(rows),
+        "distance_success_mean": float(np.mean(ok)) if ok else float("nan"),
+        "distance_failed_mean": float(np.mean(failed)) if failed else float("nan"),
+    }
+
+
 def table(summary: dict[str, dict[str, dict[str, float]]]) -> str:
-    """Markdown table in the paper's format: boxes delivered and distance (m), mean ± std."""
-    lines = ["| policy | environment | boxes | distance (m) | steps |", "|---|---|---|---|---|"]
+    """Markdown table in the paper's format: boxes delivered and distance (m), mean ± std, and the split."""
+    lines = [
+        "| policy | environment | boxes | distance (m) | steps | success | distance: successful / failed (m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for policy, layouts in summary.items():
         for layout, s in layouts.items():
+            split = "| |"
+            if "success_rate" in s:
+                split = (
+                    f"| {s['success_rate']:.0%} | {_metres(s['distance_success_mean'])} / "
+                    f"{_metres(s['distance_failed_mean'])} |"
+                )
             lines.append(
                 f"| {policy} | {layout} | {s['boxes_mean']:.2f} ± {s['boxes_std']:.2f} "
-                f"| {s['distance_mean']:.1f} ± {s['distance_std']:.1f} | {s['steps_mean']:.1f} |"
+                f"| {s['distance_mean']:.1f} ± {s['distance_std']:.1f} | {s['steps_mean']:.1f} {split}"
             )
     return "\n".join(lines)
+
+
+def _metres(value: float) -> str:
+    return "-" if math.isnan(value) else f"{value:.1f}"
 
 
 def write_results(rows: Sequence[dict[str, Any]], out_dir: Path) -> dict:

@@ -128,3 +128,29 @@ def test_evaluate_from_python_refuses_zero_episodes_and_unknown_layouts(run, no_
         evaluate(run, layouts=["small_empty", "nowhere"], episodes=1)
     with pytest.raises(ValueError, match="unknown baseline 'greedy'"):
         evaluate(run, episodes=1, baselines=("greedy",))
+
+
+def test_set_replaces_a_stored_key_and_names_the_output_folder(run):
+    from herd.evaluate import prepare
+
+    plan = prepare(run / "checkpoints" / "step_00000020", episodes=1, overrides={"env.controller.stop_rule": "main"})
+    assert plan.config["env"]["controller"]["stop_rule"] == "main"  # the sam experiment stored "paper"
+    assert plan.out_dir == run / "eval" / "step_00000020+env.controller.stop_rule=main"
+    plain = prepare(run / "checkpoints" / "step_00000020", episodes=1)
+    assert plain.config["env"]["controller"]["stop_rule"] == "paper"
+
+
+@pytest.mark.parametrize(
+    "item, message",
+    [
+        ("env.controller.stop_rul=main", "no such key"),
+        ("env.controller.stop_rule=strict", "stop_rule must be one of"),
+        ("stop_rule", "KEY=VALUE"),
+    ],
+)
+def test_a_bad_set_is_one_line_before_any_episode(run, no_episodes, capsys, item, message):
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(run), "--episodes", "1", "--set", item])
+    assert exit_info.value.code == 1
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
