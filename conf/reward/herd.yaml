@@ -4,5 +4,4 @@ defaults:
   - _self_
 
 progress: max
-step_distance_penalty: true
-step_distance_beta: 8.0
+step_distance_penalty: true  # -(alpha / step_distance_beta) * robot_distance, beta from sam.yaml

@@ -6,11 +6,12 @@ import torch
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 
 from herd.world.config import LOCAL_MAP_PIXELS, NUM_ACTIONS
+from herd.world.rewards import TERMS
 
 LOW_LEVEL_MODES = ("spfa", "diffusion", "herd")
 MAX_WAYPOINTS = 32  # the diffusion policy's horizon (reference §10)
 STATE_SIZE = 24
-REWARD_TERMS = ("progress", "delivery", "step_distance", "collision", "non_movement")
+REWARD_TERMS = TERMS  # one list: the world's reward terms, in its order
 # Written by every step; zero at reset so that the observation spec holds at both.
 STEP_FLOAT_KEYS = ("steps_to_next_obs", "robot_distance", "odometry")
 STEP_COUNT_KEYS = ("boxes_delivered", "boxes_total", "teleports")  # teleports: stuck boxes moved out of statics

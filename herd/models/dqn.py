@@ -13,12 +13,9 @@ from torchrl.data import Categorical
 from torchrl.modules import QValueActor
 from torchrl.objectives import DQNLoss, HardUpdate, ValueEstimators
 
+from herd.envs.specs import DISCOUNT_STEPS_KEY
 from herd.models.spatial_qnet import OBS_SHAPE
 from herd.world.config import NUM_ACTIONS
-
-# Where the env writes a transition's discount exponent (herd.envs.specs.DISCOUNT_STEPS_KEY): TD0 then
-# discounts by gamma ** steps_to_next_obs (reference: 0.99 ** (robot distance / 2.5)).
-STEPS_KEY = ("next", "steps_to_next_obs")
 
 
 def hard_update_interval(k: int) -> int:
@@ -74,7 +71,8 @@ def make_double_dqn(
     actor = make_qvalue_actor(net)
     loss = DQNLoss(actor, loss_function="smooth_l1", delay_value=True, double_dqn=True)
     loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
-    loss.value_estimator.set_keys(steps_to_next_obs=STEPS_KEY)
+    # TD0 discounts by gamma ** steps_to_next_obs (reference: 0.99 ** (robot distance / 2.5))
+    loss.value_estimator.set_keys(steps_to_next_obs=DISCOUNT_STEPS_KEY)
     updater = HardUpdate(loss, value_network_update_interval=hard_update_interval(target_update_every))
     opt = torch.optim.SGD(loss.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
     return DoubleDQN(actor, loss, updater, opt, grad_clip, amp_dtype)

@@ -23,11 +23,24 @@ from typing import Any
 
 import numpy as np
 import torch
+import yaml
 
 _log = logging.getLogger(__name__)
 
+CONFIG_YAML = Path(__file__).resolve().parents[2] / "conf" / "config.yaml"
+
+
+def run_free_keys(config_yaml: Path = CONFIG_YAML) -> tuple[str, ...]:
+    """The keys left out of the run folder's name (conf/config.yaml's `exclude_keys`), read from there.
+
+    One list: a key that does not name the run may also differ when the run resumes (each is a prefix).
+    """
+    hydra_cfg = yaml.safe_load(config_yaml.read_text())["hydra"]
+    return tuple(hydra_cfg["job"]["config"]["override_dirname"]["exclude_keys"])
+
+
 # Config keys that may differ between the run that wrote a checkpoint and the one resuming it.
-RESUME_FREE_KEYS = ("logger", "device", "eval", "trainer.progress_bar", "trainer.max_wall_minutes", "trainer.threads")
+RESUME_FREE_KEYS = run_free_keys()
 
 
 class CheckpointError(RuntimeError):

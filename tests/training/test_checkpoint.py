@@ -73,6 +73,20 @@ def test_another_config_is_named_in_the_error_but_free_keys_may_change(tmp_path)
     assert config_differences(CONFIG, CONFIG) == []
 
 
+def test_the_keys_free_on_resume_are_the_ones_left_out_of_the_run_folder_name(tmp_path):
+    from herd.training.checkpoint import run_free_keys
+
+    yaml_file = tmp_path / "config.yaml"
+    yaml_file.write_text("hydra:\n  job:\n    config:\n      override_dirname:\n        exclude_keys: [a, b.c]\n")
+    assert run_free_keys(yaml_file) == ("a", "b.c")
+    # the real list: every key conf/config.yaml leaves out of the run name may change on resume
+    saved = {"eval": {"layouts": ["small_empty"], "episodes": 20}, "trainer": {"threads": 0, "lr": 0.01}}
+    resumed = {"eval": {"layouts": ["large_columns"], "episodes": 5}, "trainer": {"threads": 1, "lr": 0.01}}
+    assert config_differences(saved, resumed) == []
+    resumed["trainer"]["lr"] = 0.1
+    assert config_differences(saved, resumed) == ["trainer.lr: 0.01 -> 0.1"]
+
+
 def test_missing_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(CheckpointError, match="no checkpoint found"):
         resolve_checkpoint(tmp_path)
