@@ -36,7 +36,11 @@ def plot_learning_curve(run_dir: str | Path, out: str | Path, title: str | None 
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4 * len(PANELS), 3.2))
     for ax, (name, label) in zip(axes, PANELS, strict=True):
         steps, values = read_scalar(Path(run_dir), name)
-        ax.plot(steps, values, lw=1.2)
+        ax.plot(steps, values, lw=1.2, label="training (last 20 episodes, epsilon-greedy)")
+        if name == "train/episode_boxes" and sorted(Path(run_dir, "logs").glob("*/scalars/val/boxes.csv")):
+            val_steps, val = read_scalar(Path(run_dir), "val/boxes")
+            ax.plot(val_steps, val, "o--", lw=1.2, ms=3, label="periodic greedy evaluation (held-out seeds)")
+            ax.legend(fontsize=7, loc="lower right")
         ax.set_xlabel("env steps")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
