@@ -8,6 +8,7 @@ population standard deviation, as in the paper's tables.
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -38,6 +39,15 @@ def random_policy(seed: int) -> Policy:
     return act
 
 
+def layout_digest(layout: Any) -> str:
+    """A short hash of a sampled room (statics, robot start, boxes): policies compared must share them."""
+    parts = [layout.name, layout.robot_start, layout.box_centers, *layout.static_polygons]
+    h = hashlib.sha1()
+    for part in parts:
+        h.update(np.round(np.asarray(part, dtype=float), 6).tobytes() if not isinstance(part, str) else part.encode())
+    return h.hexdigest()[:12]
+
+
 def run_episodes(
     policy: Policy,
     env_cfg: Any,
@@ -60,6 +70,7 @@ def run_episodes(
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for episode in range(episodes):
             td = env.reset()
+            layout_id = layout_digest(env.world.layout)
             writer = None
             if video_dir is not None and episode < videos:
                 video_dir.mkdir(parents=True, exist_ok=True)
@@ -84,7 +95,7 @@ def run_episodes(
                 writer.close()
             # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
             totals["success"] = int(env.world.num_boxes_left == 0)
-            rows.append({"policy": policy_name, "layout": layout, "episode": episode, **totals})
+            rows.append({"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals})
             if on_episode is not None:
                 on_episode()
     env.close()

@@ -42,3 +42,16 @@ def test_an_episode_ended_by_inactivity_is_not_a_success():
     cfg = {"env": {"layout": "small_empty", "inactivity_cutoff": 2}}
     rows = run_episodes(random_policy(0), cfg, "small_empty", episodes=1, seed=1)
     assert rows[0]["success"] == 0 and rows[0]["steps"] == 2 and rows[0]["boxes"] < 10
+
+
+def test_layout_digest_names_the_room_and_differs_between_rooms():
+    from herd.evaluation.episodes import layout_digest
+    from herd.world import BoxDeliveryWorld
+
+    world = BoxDeliveryWorld({"layout": "small_columns"}, seed=3)
+    world.reset()
+    first = layout_digest(world.layout)
+    world.reset(seed=3)
+    assert layout_digest(world.layout) == first
+    world.reset(seed=4)
+    assert layout_digest(world.layout) != first

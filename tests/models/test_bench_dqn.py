@@ -25,7 +25,13 @@ def test_bench_cli_json():
         assert key in rec, key
     assert rec["qnet"] == "lite" and rec["batch_size"] == 8 and rec["threads"] == 1
     assert rec["update_ms"] > 0 and rec["act_ms"] > 0 and rec["params"] > 0
-    assert abs(rec["updates_per_s"] * rec["update_ms"] - 1000) < 1e-6
+    # the figures describe the network that was timed, and the median update is no faster than the fastest
+    from herd.models import make_qnet
+    from herd.models.flops import count_flops, count_params
+
+    net = make_qnet("lite")
+    assert rec["params"] == count_params(net) and rec["gflops_forward"] == count_flops(net, batch_size=1) / 1e9
+    assert rec["update_ms"] >= rec["update_ms_min"] > 0
     assert "torch" in rec
 
 

@@ -1,5 +1,6 @@
 """End to end: train a few hundred steps, kill, resume, evaluate; the resumed run equals an uninterrupted one."""
 
+import csv
 import json
 import os
 import signal
@@ -111,8 +112,10 @@ def test_evaluate_compares_with_random_on_shared_seeds(uninterrupted, tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "| dqn | small_empty |" in out.stdout and "| random | small_empty |" in out.stdout
-    rows = (tmp_path / "episodes.csv").read_text().splitlines()
-    assert len(rows) == 1 + 4
+    rows = list(csv.DictReader((tmp_path / "episodes.csv").open()))
+    assert len(rows) == 4
+    layouts = {p: [r["layout_id"] for r in rows if r["policy"] == p] for p in ("dqn", "random")}
+    assert layouts["dqn"] == layouts["random"] and len(set(layouts["dqn"])) == 2  # same rooms, two of them
     assert sorted(p.name for p in (tmp_path / "videos").iterdir()) == [
         "dqn_small_empty_ep00.gif",
         "random_small_empty_ep00.gif",

@@ -44,15 +44,14 @@ def test_speed_is_0_6_m_per_s():
 
 
 def test_step_limit_bounds_the_loop():
-    # an unreachable heading condition: waypoints on top of each other with a perpendicular heading
-    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
-    heads = ctl.path_headings(path)
-    heads[2] = math.pi / 2 + 0.2
+    # 10 m at 0.6 m/s needs about 8,300 steps of 2 ms; the limit stops it at 3,000 (6 s), 3.6 m along
+    path = np.array([[0.0, 0.0], [10.0, 0.0]])
     p = ctl.controller_params(ControllerConfig(step_limit=3000), 0.002, 0.63, 0.33)
-    st = ctl.new_state()
-    ctl.advance_free(path, heads, st, np.array([0.0, 0.0, 0.0]), np.zeros((0, 3)), NO_STATICS, p)
-    assert st[ctl.STATUS] in (ctl.STEP_LIMIT, ctl.FINISHED)
-    assert st[ctl.STEPS] <= 3000
+    st, pose = ctl.new_state(), np.array([0.0, 0.0, 0.0])
+    ctl.advance_free(path, ctl.path_headings(path), st, pose, np.zeros((0, 3)), NO_STATICS, p)
+    assert st[ctl.STATUS] == ctl.STEP_LIMIT
+    assert st[ctl.STEPS] == 3000 and abs(pose[0] - 3.6) < 0.01
+    assert st[ctl.DIST] == 0.0  # reference quirk 9: the unfinished segment adds no distance
 
 
 def test_free_motion_stops_before_a_box():
