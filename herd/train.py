@@ -9,7 +9,6 @@ evaluation, on the same test seeds: the folders `python -m herd.evaluate` writes
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 
@@ -28,7 +27,7 @@ def log_eval(logger, summary: dict, step: int, prefix: str = "eval") -> None:
     for policy, layouts in summary.items():
         for layout, stats in layouts.items():
             for key, value in stats.items():
-                if not math.isnan(value):  # e.g. the distance of successful episodes when none succeeded
+                if value is not None:  # e.g. the distance of successful episodes when none succeeded
                     logger.log_scalar(f"{prefix}/{policy}/{layout}/{key}", float(value), step=step)
 
 

@@ -1,6 +1,6 @@
 # World and env options shared by every layout; each conf/env/<layout>.yaml starts from these.
 # Fields of herd/world/config.py (WorldConfig, PhysicsConfig, ControllerConfig); the reward terms live in
-# the `reward` group. Override from the command line, e.g. `env.physics.dt=0.01 env.low_level=herd`.
+# the `reward` group. Override from the command line, e.g. `env.physics.dt=0.01 env.controller.stop_rule=paper`.
 layout: small_empty
 low_level: spfa  # how the chosen pixel is executed: spfa (shortest path) | diffusion (given path) | herd
 from_pixels: false  # add a `pixels` RGB frame to every observation (for videos); costs a render per step

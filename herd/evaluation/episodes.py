@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -120,8 +119,8 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, f
     return out
 
 
-def success_split(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
-    """Success rate and mean distance of successful and of failed episodes (nan where there are none).
+def success_split(rows: Sequence[dict[str, Any]]) -> dict[str, float | None]:
+    """Success rate and mean distance of successful and of failed episodes (None where there are none).
 
     A failed episode ends by inactivity, 100 steps without a delivery, so it drives far more than a
     successful one: the split says whether a long mean distance is slow delivery or failure.
@@ -130,8 +129,8 @@ def success_split(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
     failed = [float(r["distance"]) for r in rows if not r["success"]]
     return {
         "success_rate": len(ok) / len(rows),
-        "distance_success_mean": float(np.mean(ok)) if ok else float("nan"),
-        "distance_failed_mean": float(np.mean(failed)) if failed else float("nan"),
+        "distance_success_mean": float(np.mean(ok)) if ok else None,  # None: JSON null, equal after reload
+        "distance_failed_mean": float(np.mean(failed)) if failed else None,
     }
 
 
@@ -156,8 +155,8 @@ def table(summary: dict[str, dict[str, dict[str, float]]]) -> str:
     return "\n".join(lines)
 
 
-def _metres(value: float) -> str:
-    return "-" if math.isnan(value) else f"{value:.1f}"
+def _metres(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
 
 
 def write_results(rows: Sequence[dict[str, Any]], out_dir: Path) -> dict:

@@ -30,7 +30,7 @@ def test_success_rate_and_the_distance_of_successful_and_failed_episodes():
 
 def test_no_failed_episode_shows_a_dash_and_rows_without_success_keep_the_old_columns():
     s = summarise([_row(0, 10, 120.0, 1)])
-    assert math.isnan(s["dqn"]["small_empty"]["distance_failed_mean"])
+    assert s["dqn"]["small_empty"]["distance_failed_mean"] is None
     assert "| 100% | 120.0 / - |" in table(s)
     old = [{k: v for k, v in _row(0, 10, 120.0, 1).items() if k != "success"}]
     assert "success_rate" not in summarise(old)["dqn"]["small_empty"]
