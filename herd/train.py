@@ -89,9 +89,26 @@ def _final_evaluation(
     return summary
 
 
+def link_latest(run_dir: Path) -> Path:
+    """Point `<run folder's parent>/latest` at this run, so the newest run is found without its long name.
+
+    The link is replaced atomically (a temporary link, then os.replace); it is relative, so the tree moves.
+    """
+    run_dir = Path(run_dir).resolve()
+    link = run_dir.parent / "latest"
+    tmp = run_dir.parent / f".latest.{os.getpid()}"
+    tmp.unlink(missing_ok=True)
+    tmp.symlink_to(run_dir.name, target_is_directory=True)
+    os.replace(tmp, link)
+    return link
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> dict:
-    return train(cfg, Path(HydraConfig.get().runtime.output_dir))
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    print(f"run folder: {run_dir} (also {link_latest(run_dir)})", flush=True)
+    return train(cfg, run_dir)
 
 
 if __name__ == "__main__":

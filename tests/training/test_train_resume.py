@@ -152,8 +152,10 @@ def test_a_joblib_multirun_writes_one_resumable_folder_per_job(tmp_path):
         "hydra.launcher.n_jobs=2",
         f"hydra.sweep.dir={tmp_path}",
     )
-    folders = sorted(p.parent.parent.name for p in tmp_path.glob("sam/*/checkpoints/last"))
+    runs = [p.parent.parent for p in tmp_path.glob("sam/*/checkpoints/last")]
+    folders = sorted(run.name for run in runs if not run.is_symlink())
     assert len(folders) == 2 and "seed=0" in folders[0] and "seed=1" in folders[1]
+    assert (tmp_path / "sam" / "latest").resolve().name in folders  # the job that started last
 
 
 def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tmp_path):
