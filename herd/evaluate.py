@@ -173,6 +173,7 @@ def prepare(
         if name not in BASELINES:
             raise ValueError(f"unknown baseline {name!r}; available: {', '.join(BASELINES)}")
     policies: dict[str, Policy] = {}
+    default_folder = out_dir is None
     if checkpoint is not None:
         folder = resolve_checkpoint(checkpoint)
         actor, config = checkpoint_policy(folder)
@@ -182,7 +183,7 @@ def prepare(
         raise ValueError("evaluate needs a checkpoint or a config")
     if overrides:
         config = apply_overrides(config, overrides)
-        if checkpoint is not None and out_dir == default_out_dir(folder):
+        if checkpoint is not None and default_folder:
             out_dir = out_dir.with_name(out_dir.name + "+" + ",".join(f"{k}={v}" for k, v in overrides.items()))
     ev = config.get("eval", {})
     layouts = list(layouts or ev.get("layouts", [config["env"]["layout"]]))
