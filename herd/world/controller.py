@@ -158,7 +158,7 @@ def finish_then_command(path, heads, st, x0, y0, x1, y1, th1, hit, p):
 
 
 @njit(cache=True)
-def advance_free(path, heads, st, pose, boxes, statics, p, hit=False):
+def advance_free(path, heads, st, pose, boxes, statics, p, hit=False, max_steps=1 << 62):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 
     Boxes are quasi-static (damping 0), so a step in which the robot's swept hull stays clear of every box
@@ -166,11 +166,12 @@ def advance_free(path, heads, st, pose, boxes, statics, p, hit=False):
     tiny corrections of boxes resting in contact, which are skipped (experiments/free_motion/).
     `boxes` is (n, 3) x, y, angle; `hit` is the collision flag as the last contact left it (no contact
     call runs in free motion, so it stays as it was, as in the reference). Returns the number of steps
-    taken; stops at the first step that needs pymunk or ends the path.
+    taken; stops at the first step that needs pymunk or ends the path, or after `max_steps` (a motion
+    recorder's stop: it changes where the loop pauses, never the motion).
     """
     dt = p[P_DT]
     n = 0
-    while st[STATUS] == RUNNING:
+    while st[STATUS] == RUNNING and n < max_steps:
         x, y, th = pose[0], pose[1], pose[2]
         vx, vy, w = command(path, heads, st, x, y, th, p)
         sweep = (math.hypot(vx, vy) + abs(w) * p[P_ROBOT_BOUND]) * dt

@@ -223,6 +223,15 @@ class PhysicsScene:
                 return True
         return False
 
+    def set_box_pose(self, index: int, x: float, y: float, angle: float) -> None:
+        """Place box `index` at rest (restoring a snapshot)."""
+        body = self.boxes[index]
+        body.position = (float(x), float(y))
+        body.angle = float(angle)
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        self.space.reindex_shapes_for_body(body)
+
     def teleport_box(self, index: int, xy: np.ndarray) -> None:
         body = self.boxes[index]
         body.position = (float(xy[0]), float(xy[1]))

@@ -16,6 +16,7 @@ from herd.world.layout import Layout, resolve_layout_name, sample_layout
 from herd.world.observation import ObservationBuilder, low_dim_state
 from herd.world.physics import BOX_BOUND, ROBOT_BOUND, PhysicsScene
 from herd.world.planning import Planner
+from herd.world.recorder import UNLIMITED, MotionRecorder
 from herd.world.render import render_frame
 from herd.world.rewards import step_terms
 
@@ -45,6 +46,39 @@ class StepResult:
     teleports: int = 0  # boxes moved out of a static obstacle while settling (reference: a few per 1,000 steps)
     box_displacement: float = 0.0  # sum over boxes of centre displacement (m), delivered ones before removal
     max_box_displacement: float = 0.0  # the largest single box displacement (m)
+    # the main body penetrated a static obstacle at some physics step of path following (the "any" rule),
+    # whatever physics.collision_flag reports in `collision`
+    collision_any: bool = False
+
+
+@dataclass
+class VelocityResult:
+    """What one control period of a velocity command did (teleoperation, reference §11)."""
+
+    pose: np.ndarray  # robot (x, y, theta) after the period
+    robot_distance: float  # chord from the start to the end of the period (m)
+    odometry: float  # integrated length driven (m)
+    collision: bool  # the main body penetrated a static obstacle at some physics step
+    boxes_delivered: int
+    boxes_total: int
+    terminated: bool  # every box delivered
+    teleports: int
+    box_displacement: float  # sum over boxes of centre displacement (m), delivered ones before removal
+    physics_steps: int
+
+
+@dataclass(frozen=True)
+class WorldSnapshot:
+    """Enough to rebuild the scene as it is now: the episode's draw, then the poses and counters."""
+
+    episode_rng_state: tuple
+    rng_state: tuple
+    robot_pose: np.ndarray
+    box_ids: tuple[int, ...]
+    box_poses: np.ndarray  # (n, 3) x, y, angle of the remaining boxes, in box_ids order
+    inactivity: int
+    boxes_total: int
+    done: bool
 
 
 def check_path(path: np.ndarray) -> np.ndarray:
@@ -102,7 +136,10 @@ class BoxDeliveryWorld:
         self._done = False
         return self._observe()
 
-    def step(self, action: int | None = None, path: np.ndarray | None = None) -> StepResult:
+    def step(
+        self, action: int | None = None, path: np.ndarray | None = None, recorder: MotionRecorder | None = None
+    ) -> StepResult:
+        """Follow the action's shortest path or the given one; `recorder` records the robot on the way."""
         if self.layout is None:
             raise RuntimeError("call reset() before step()")
         if self._done:
@@ -116,7 +153,7 @@ class BoxDeliveryWorld:
             heads = ctl.path_headings(path)
         before = self.scene.robot_pose
         boxes_before = self.scene.box_centers()
-        st, physics_steps, contact_steps, hit_any = self._follow(path, heads)
+        st, physics_steps, contact_steps, hit_any = self._follow(path, heads, recorder)
         teleports = 0
         if contact_steps:  # nothing moved since the last settle ended with every box still and free
             teleports = self._settle()
@@ -158,6 +195,7 @@ class BoxDeliveryWorld:
             teleports=teleports,
             box_displacement=float(box_moves.sum()),
             max_box_displacement=float(box_moves.max(initial=0.0)),
+            collision_any=hit_any,
         )
 
     # --- planning helpers (also used by the hierarchical policy) ------------------------------
@@ -192,6 +230,122 @@ class BoxDeliveryWorld:
     def path_pushes_box(self, path: np.ndarray) -> bool:
         return path_pushes_box(path, self.scene.box_vertices())
 
+    # --- recording, teleoperation, snapshots -------------------------------------------------
+    def low_dim_state(self) -> np.ndarray:
+        """The 24-number `state` of the scene now (also mid-step, for motion recorders)."""
+        layout, scene = self.layout, self.scene
+        return low_dim_state(
+            scene.robot_main_vertices(),
+            scene.box_centers(),
+            scene.robot_pose[:2],
+            layout.receptacle_center,
+            layout.receptacle,
+        )
+
+    def overhead_channel(self) -> np.ndarray:
+        """uint8 (96, 96) channel 0 of the observation now (the overhead map), without the distance fields."""
+        zeros = np.zeros((self.geom.rows, self.geom.cols))
+        return self.observer.build(self.scene.robot_pose, self.scene.box_vertices(), zeros)[0]
+
+    def drive_velocity(
+        self,
+        linear: float,
+        angular: float,
+        recorder: MotionRecorder | None = None,
+        steer_each_step: bool = False,
+    ) -> VelocityResult:
+        """Apply (linear m/s along the heading, angular rad/s) for one control period through pymunk.
+
+        Reference §11 teleoperation: the velocities are set, then control_dt / dt (0.2 s / 0.002 s = 100)
+        physics steps run. Set once (default), a wall push-out reflects the velocity for the rest of the
+        period, as in the reference; `steer_each_step` re-aims it along the heading at every step (a
+        differential drive). Boxes stuck in statics are moved out each step as while settling; delivered
+        boxes are removed and counted. Inactivity is not counted (the reference's teleop disables it).
+        """
+        if self.layout is None:
+            raise RuntimeError("call reset() before drive_velocity()")
+        if self._done:
+            raise RuntimeError("the episode has ended; call reset() before driving again")
+        if not (math.isfinite(linear) and math.isfinite(angular)):
+            raise ValueError(f"velocity command must be finite, got linear={linear!r} angular={angular!r}")
+        scene = self.scene
+        steps = max(1, round(self.config.controller.control_dt / self.config.physics.dt))
+        x0, y0, _ = scene.robot_pose
+        boxes_before = scene.box_centers()
+        scene.robot_hit_obstacle = False
+        hit, odometry, teleports, (px, py) = False, 0.0, 0, (x0, y0)
+        if recorder is not None:
+            recorder.start(np.array([x0, y0]))
+        for k in range(steps):
+            if k == 0 or steer_each_step:
+                th = scene.robot.angle
+                scene.set_robot_velocity(linear * math.cos(th), linear * math.sin(th), angular)
+            scene.step()
+            hit |= scene.robot_hit_obstacle
+            teleports += self._unstick(scene.box_centers())
+            x, y, _ = scene.robot_pose
+            odometry += math.hypot(x - px, y - py)
+            px, py = x, y
+            if recorder is not None:
+                recorder.observe(self)
+        scene.set_robot_velocity(0.0, 0.0, 0.0)
+        box_moves = np.hypot(*(scene.box_centers() - boxes_before).T)
+        delivered = self._deliver()
+        self.boxes_total += len(delivered)
+        self._box_dist = self._box_distances()
+        terminated = len(scene.boxes) == 0
+        self._done = terminated
+        return VelocityResult(
+            pose=scene.robot_pose,
+            robot_distance=math.hypot(px - x0, py - y0),
+            odometry=odometry,
+            collision=hit,
+            boxes_delivered=len(delivered),
+            boxes_total=self.boxes_total,
+            terminated=terminated,
+            teleports=teleports,
+            box_displacement=float(box_moves.sum()),
+            physics_steps=steps,
+        )
+
+    def snapshot(self) -> WorldSnapshot:
+        """The scene now, for `restore`: e.g. to drive two ways from the same state and compare."""
+        if self.layout is None:
+            raise RuntimeError("call reset() before snapshot()")
+        return WorldSnapshot(
+            episode_rng_state=self.episode_rng_state,
+            rng_state=self.rng.get_state(),
+            robot_pose=self.scene.robot_pose,
+            box_ids=tuple(self.scene.box_ids),
+            box_poses=self.scene.box_poses(),
+            inactivity=self.inactivity,
+            boxes_total=self.boxes_total,
+            done=self._done,
+        )
+
+    def restore(self, snap: WorldSnapshot) -> dict[str, np.ndarray]:
+        """Rebuild the snapshot's scene (its episode's room, then its poses and counters); returns the obs.
+
+        Two restores of one snapshot are bit-identical. A restored world matches the one the snapshot was
+        taken from up to pymunk's contact caches, which start afresh (sub-millimetre solver corrections).
+        """
+        self.rng.set_state(snap.episode_rng_state)
+        self.reset()
+        scene = self.scene
+        keep = set(snap.box_ids)
+        for i in reversed(range(len(scene.boxes))):
+            if scene.box_ids[i] not in keep:
+                scene.remove_box(i)
+        if tuple(scene.box_ids) != snap.box_ids:
+            raise ValueError("snapshot does not belong to this world's episode (its boxes differ)")
+        for i, (x, y, angle) in enumerate(snap.box_poses):
+            scene.set_box_pose(i, x, y, angle)
+        scene.set_robot_pose(*snap.robot_pose)
+        self.inactivity, self.boxes_total, self._done = snap.inactivity, snap.boxes_total, snap.done
+        self._box_dist = self._box_distances()
+        self.rng.set_state(snap.rng_state)
+        return self._observe()
+
     @property
     def robot_pose(self) -> np.ndarray:
         return self.scene.robot_pose
@@ -214,8 +368,14 @@ class BoxDeliveryWorld:
         )
 
     # --- internals ----------------------------------------------------------------------------
-    def _follow(self, path: np.ndarray, heads: np.ndarray) -> tuple[np.ndarray, int, int, bool]:
-        """Drive along the path: compiled free motion where nothing is near, pymunk where contact is possible."""
+    def _follow(
+        self, path: np.ndarray, heads: np.ndarray, recorder: MotionRecorder | None = None
+    ) -> tuple[np.ndarray, int, int, bool]:
+        """Drive along the path: compiled free motion where nothing is near, pymunk where contact is possible.
+
+        With a recorder, both loops pause where a record can fall due (`steps_before_due`); a pause
+        changes where a loop returns, not the motion: the robot's path is the same as without one.
+        """
         scene, p = self.scene, self._params
         st = ctl.new_state()
         x, y, th = scene.robot_pose
@@ -225,22 +385,33 @@ class BoxDeliveryWorld:
         hit_any = False
         steps = contact = 0
         chunk = RECHECK_EVERY
+        max_move = p[ctl.P_SPEED] * p[ctl.P_DT]  # the kinematic robot moves at most this per physics step
+        if recorder is not None:
+            recorder.start(np.array([x, y]))
         while st[ctl.STATUS] == ctl.RUNNING:
+            cap = UNLIMITED if recorder is None else recorder.steps_before_due(x, y, max_move)
             if skip:
                 pose[:] = x, y, th
                 hit = scene.robot_hit_obstacle  # stays as the last contact left it: no contact runs here
-                n = ctl.advance_free(path, heads, st, pose, scene.box_poses(), self._statics, p, hit)
+                n = ctl.advance_free(path, heads, st, pose, scene.box_poses(), self._statics, p, hit, cap)
                 # back off the (costly) re-test while contact persists
                 chunk = RECHECK_EVERY if n else min(8 * RECHECK_EVERY, 2 * chunk)
                 if n:
                     steps += n
                     x, y, th = pose
                     scene.set_robot_pose(x, y, th)
+                    if recorder is not None:
+                        recorder.observe(self)
                 if st[ctl.STATUS] != ctl.RUNNING:
                     break
-            x, y, th, n, hit = scene.follow(path, heads, st, p, x, y, th, chunk if skip else int(p[ctl.P_STEP_LIMIT]))
+                if n == cap:  # paused for the recorder, not stopped by contact: stay in free motion
+                    continue
+            limit = chunk if skip else int(p[ctl.P_STEP_LIMIT])
+            x, y, th, n, hit = scene.follow(path, heads, st, p, x, y, th, min(limit, cap))
             contact += n
             hit_any |= hit
+            if recorder is not None:
+                recorder.observe(self)
         scene.set_robot_velocity(0.0, 0.0, 0.0)
         return st, steps + contact, contact, hit_any
 
@@ -250,7 +421,6 @@ class BoxDeliveryWorld:
         Returns the number of such moves (one box moved at two physics steps counts twice).
         """
         scene = self.scene
-        clearance, geom = self.cspaces.clearance, self.geom
         limit = max(1, round(self.config.controller.step_limit * ctl.REFERENCE_DT / self.config.physics.dt))
         still = self.config.controller.not_moving_threshold  # m per physics step (reference 0.005)
         prev = np.vstack([scene.box_centers(), scene.robot_pose[None, :2]])
@@ -258,18 +428,25 @@ class BoxDeliveryWorld:
         for _ in range(limit):
             scene.step()
             centers = scene.box_centers()
-            if len(centers):
-                ij = geom.world_to_pixel(centers)
-                near = np.flatnonzero(clearance[ij[:, 0], ij[:, 1]] <= BOX_BOUND + 0.2)
-                for i in near:
-                    if scene.box_in_static(int(i)):
-                        scene.teleport_box(int(i), self.planner.nearest_free_world(centers[i]))
-                        centers[i] = scene.boxes[int(i)].position
-                        teleports += 1
+            teleports += self._unstick(centers)
             now = np.vstack([centers, scene.robot_pose[None, :2]])
             if np.max(np.hypot(*(now - prev).T)) <= still:
                 break
             prev = now
+        return teleports
+
+    def _unstick(self, centers: np.ndarray) -> int:
+        """Move boxes with a vertex inside a static obstacle to free space; `centers` is updated in place."""
+        scene = self.scene
+        teleports = 0
+        if len(centers):
+            ij = self.geom.world_to_pixel(centers)
+            near = np.flatnonzero(self.cspaces.clearance[ij[:, 0], ij[:, 1]] <= BOX_BOUND + 0.2)
+            for i in near:
+                if scene.box_in_static(int(i)):
+                    scene.teleport_box(int(i), self.planner.nearest_free_world(centers[i]))
+                    centers[i] = scene.boxes[int(i)].position
+                    teleports += 1
         return teleports
 
     def _box_distances(self) -> np.ndarray:
@@ -287,15 +464,8 @@ class BoxDeliveryWorld:
     def _observe(self) -> dict[str, np.ndarray]:
         pose = self.scene.robot_pose
         self._robot_field = self.planner.field_from(pose[:2])
-        layout = self.layout
         return {
             "observation": self.observer.build(pose, self.scene.box_vertices(), self._robot_field.dist),
-            "state": low_dim_state(
-                self.scene.robot_main_vertices(),
-                self.scene.box_centers(),
-                pose[:2],
-                layout.receptacle_center,
-                layout.receptacle,
-            ),
+            "state": self.low_dim_state(),
             "robot_pose": np.array([pose[0], pose[1], (pose[2] + math.pi) % (2 * math.pi) - math.pi], dtype=np.float32),
         }
