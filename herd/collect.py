@@ -130,7 +130,7 @@ def collect(
     epsilon: float = 0.1,
     overhead: bool = False,
     keep_unreached: bool = False,
-    drives_per_reset: int | None = None,
+    drives_per_reset: int | None = 50,
     chunk_size: int = DEFAULT_CHUNK_SIZE,
     progress: bool = True,
     world_factory: Callable[[Any], Any] = default_world,
@@ -153,6 +153,10 @@ def collect(
         raise ValueError(f"drives_per_reset must be at least 1 or null, got {drives_per_reset}")
     if checkpoint is not None and not Path(checkpoint).exists():
         raise ValueError(f"checkpoint {checkpoint} does not exist")
+    if getattr(world_config, "layout", None) is not None:
+        from herd.world.layout import resolve_layout_name
+
+        resolve_layout_name(world_config.layout, np.random.RandomState(0))  # an unknown layout: fail now
     started = time.perf_counter()
     storage = DemoStorage.open_for_append(out, overhead=overhead, chunk_size=chunk_size)
     try:
