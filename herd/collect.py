@@ -26,7 +26,7 @@ import numpy as np
 
 from herd.data.recording import MAX_POINTS, MIN_POINTS, Drive
 from herd.data.schema import Demonstration
-from herd.data.storage import DEFAULT_CHUNK_SIZE, DatasetError, DemoStorage
+from herd.data.storage import DEFAULT_CHUNK_SIZE, DatasetError, DemoStorage, is_blank
 
 PROG = "python -m herd.collect"
 
@@ -44,14 +44,15 @@ GoalSource = Callable[[Any], np.ndarray]
 GoalSourceFactory = Callable[[Any, "str | None", float, np.random.Generator], GoalSource]
 
 
-def _scripted(**settings: Any) -> Demonstrator:
+def _scripted(overhead: bool = False, **settings: Any) -> Demonstrator:
     from herd.data.scripted_demonstrator import ScriptedDemonstrator
 
-    return ScriptedDemonstrator(**settings)
+    return ScriptedDemonstrator(overhead=overhead, **settings)
 
 
-# name -> factory(**settings); the name is recorded as the demonstrations' source. Teleoperation
-# registers "teleop" here.
+# name -> factory(overhead=bool, **settings): `overhead` says whether the dataset stores the overhead
+# channel (the demonstrator must then record it), `settings` are the demonstrator's own keyword
+# arguments. The name is recorded as the demonstrations' source. Teleoperation registers "teleop" here.
 DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {"scripted": _scripted}
 
 
@@ -157,15 +158,23 @@ def collect(
         from herd.world.layout import resolve_layout_name
 
         resolve_layout_name(world_config.layout, np.random.RandomState(0))  # an unknown layout: fail now
+    settings = dict(settings or {})
+    if settings.pop("overhead", overhead) != overhead:
+        raise ValueError("the overhead channel is the dataset's option: set overhead=true, not settings.overhead")
     started = time.perf_counter()
+    # Check the dataset and build everything before writing, so bad input leaves `out` as it was.
+    first = 0 if is_blank(Path(out)) else DemoStorage.open(out).count
+    world_ss, goal_ss = np.random.SeedSequence([int(seed), first]).spawn(2)
+    demo = DEMONSTRATORS[demonstrator](overhead=bool(overhead), **settings)
+    world = world_factory(world_config)
+    goals = goal_source_factory(world_config, checkpoint, float(epsilon), np.random.default_rng(goal_ss))
+    world_rng = np.random.default_rng(world_ss)
     storage = DemoStorage.open_for_append(out, overhead=overhead, chunk_size=chunk_size)
     try:
-        first = storage.count
-        world_ss, goal_ss = np.random.SeedSequence([int(seed), first]).spawn(2)
-        world_rng = np.random.default_rng(world_ss)
-        demo = DEMONSTRATORS[demonstrator](**dict(settings or {}))
-        world = world_factory(world_config)
-        goals = goal_source_factory(world_config, checkpoint, float(epsilon), np.random.default_rng(goal_ss))
+        if storage.count != first:
+            raise DatasetError(
+                f"{out} changed while the collection started ({first} -> {storage.count} demonstrations)"
+            )
         layout_cfg = getattr(world_config, "layout", None)
         world_dict = asdict(world_config) if hasattr(world_config, "__dataclass_fields__") else world_config
         run = storage.add_run(

@@ -67,7 +67,7 @@ def _write_json_atomic(path: Path, data: dict) -> None:
         os.close(dir_fd)
 
 
-def _is_blank(path: Path) -> bool:
+def is_blank(path: Path) -> bool:
     """No dataset here yet: missing, empty, or only what an interrupted creation leaves (lock, empty chunks/)."""
     if not path.exists():
         return True
@@ -116,7 +116,7 @@ class DemoStorage:
             raise DatasetError(f"chunk_size must be at least 1, got {chunk_size}")
         if path.exists() and not path.is_dir():
             raise DatasetError(f"{path} is a file, not a dataset folder")
-        blank = _is_blank(path)
+        blank = is_blank(path)
         if not blank:  # validate before touching anything (not even the lock file)
             if not (path / META).is_file():
                 raise DatasetError(f"{path} holds files but no {META}: not a demonstration dataset; not writing there")

@@ -61,9 +61,11 @@ class FakeWorld:
 class FakeDemonstrator:
     """Drives of random length from the world's RNG (some too short or too long, some unreached)."""
 
-    def __init__(self, fail_at: int | None = None, error: type[BaseException] = KeyboardInterrupt, **settings):
+    def __init__(
+        self, fail_at: int | None = None, error: type[BaseException] = KeyboardInterrupt, overhead=False, **settings
+    ):
         self.settings = {"fail_at": fail_at, **settings}
-        self.fail_at, self.error, self.calls = fail_at, error, 0
+        self.fail_at, self.error, self.calls, self.overhead = fail_at, error, 0, overhead
 
     def drive(self, world: FakeWorld, goal: np.ndarray) -> Drive:
         if self.fail_at is not None and self.calls == self.fail_at:
@@ -71,7 +73,7 @@ class FakeDemonstrator:
         self.calls += 1
         world.drives += 1
         n = int(world.rng.integers(1, 36))
-        drive = random_drive(world.rng, n=n, reached=bool(world.rng.random() > 0.1))
+        drive = random_drive(world.rng, n=n, overhead=self.overhead, reached=bool(world.rng.random() > 0.1))
         drive.info = {"path_length": 0.3 * n, "collisions": 0}
         return drive
 

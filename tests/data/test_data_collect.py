@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from data_fakes import FakeWorld
 from hydra import compose, initialize_config_dir
 
@@ -77,7 +78,7 @@ def test_an_interrupted_collection_keeps_every_finished_demonstration(tmp_path, 
 
     from herd.collect import DEMONSTRATORS
 
-    monkeypatch.setitem(DEMONSTRATORS, "fake", lambda **kw: FakeDemonstrator(fail_at=17, error=error))
+    monkeypatch.setitem(DEMONSTRATORS, "fake", lambda **kw: FakeDemonstrator(fail_at=17, error=error, **kw))
     if error is KeyboardInterrupt:
         result = collect(tmp_path / "cut", episodes=30, seed=2, **fake_demonstrator)
         assert result.interrupted and "interrupted" in result.line()
@@ -155,3 +156,24 @@ def test_drop_reasons():
     assert drop_reason(random_drive(rng, n=5, reached=False), False) == "unreached"
     assert drop_reason(random_drive(rng, n=5, reached=False), True) is None
     assert drop_reason(random_drive(rng, n=5), False) is None
+
+
+def test_overhead_is_stored_when_asked_for(tmp_path, fake_demonstrator):
+    result = collect(tmp_path / "ds", episodes=8, overhead=True, **fake_demonstrator)
+    data = DemoStorage.open(tmp_path / "ds").read(["overhead", "mask"])
+    assert data["overhead"].shape == (result.kept, 32, 96, 96) and data["overhead"].dtype == torch.uint8
+    assert data["overhead"][data["mask"]].float().mean() > 50  # the fake's random frames, not zeros
+
+
+def test_a_failure_while_building_writes_nothing(tmp_path, fake_demonstrator):
+    def broken_goals(*args):
+        raise ValueError("no such checkpoint policy")
+
+    with pytest.raises(ValueError, match="no such checkpoint"):
+        collect(tmp_path / "ds", episodes=3, **{**fake_demonstrator, "goal_source_factory": broken_goals})
+    assert not (tmp_path / "ds").exists()
+    collect(tmp_path / "ds", episodes=3, **fake_demonstrator)
+    before = {p: p.read_bytes() for p in (tmp_path / "ds").rglob("*") if p.is_file()}
+    with pytest.raises(ValueError, match="settings.overhead"):
+        collect(tmp_path / "ds", episodes=3, settings={"overhead": True}, **fake_demonstrator)
+    assert before == {p: p.read_bytes() for p in (tmp_path / "ds").rglob("*") if p.is_file()}
