@@ -158,6 +158,7 @@ def collect(
         from herd.world.layout import resolve_layout_name
 
         resolve_layout_name(world_config.layout, np.random.RandomState(0))  # an unknown layout: fail now
+    checkpoint = checkpoint or None  # `checkpoint=` on the command line: none
     settings = dict(settings or {})
     if settings.pop("overhead", overhead) != overhead:
         raise ValueError("the overhead channel is the dataset's option: set overhead=true, not settings.overhead")
