@@ -209,17 +209,19 @@ class DemoStorage:
             self._verify_checksums()
 
     def _verify_checksums(self) -> None:
-        data = self.read()
-        arrays = {k: v.numpy() for k, v in data.items()}
-        stored = arrays["checksum"]
-        for i in range(self.count):
-            if checksum({k: a[i] for k, a in arrays.items()}) != int(stored[i]):
-                raise DatasetError(f"{self.path} is corrupt: demonstration {i} does not match its checksum")
+        """Every committed row against its CRC-32, one chunk at a time (memory stays one chunk)."""
         n_layouts, n_runs = len(self.meta["layouts"]), len(self.meta["runs"])
-        if ((arrays["layout"] < 0) | (arrays["layout"] >= n_layouts) | (arrays["run"] < 0)).any() or (
-            arrays["run"] >= n_runs
-        ).any():
-            raise DatasetError(f"{self.path} is corrupt: a demonstration names a layout or run {META} lacks")
+        for c in range(self._chunks_needed(self.count)):
+            rows = min(self.chunk_size, self.count - c * self.chunk_size)
+            chunk = self._chunk(c)
+            arrays = {k: torch.as_tensor(v[:rows]).numpy() for k, v in chunk.items()}
+            for j in range(rows):
+                if checksum({k: a[j] for k, a in arrays.items()}) != int(arrays["checksum"][j]):
+                    index = c * self.chunk_size + j
+                    raise DatasetError(f"{self.path} is corrupt: demonstration {index} does not match its checksum")
+            layout, run = arrays["layout"], arrays["run"]
+            if (layout < 0).any() or (layout >= n_layouts).any() or (run < 0).any() or (run >= n_runs).any():
+                raise DatasetError(f"{self.path} is corrupt: a demonstration names a layout or run {META} lacks")
 
     # --- properties --------------------------------------------------------------------------------
     @property

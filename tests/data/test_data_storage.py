@@ -92,6 +92,12 @@ def _other_fields(path: Path) -> None:
     (path / "meta.json").write_text(json.dumps(meta))
 
 
+def _forget_the_runs(path: Path) -> None:
+    meta = json.loads((path / "meta.json").read_text())
+    meta["runs"] = []
+    (path / "meta.json").write_text(json.dumps(meta))
+
+
 @pytest.mark.parametrize(
     ("damage", "message"),
     [
@@ -101,6 +107,7 @@ def _other_fields(path: Path) -> None:
         (_remove_chunk, "truncated: 000001"),
         (_flip_a_byte, "demonstration 1 does not match its checksum"),
         (_other_fields, "fields do not match"),
+        (_forget_the_runs, "names a layout or run meta.json lacks"),
     ],
 )
 def test_damage_gives_one_clear_error_and_nothing_is_modified(tmp_path, damage, message):
