@@ -5,12 +5,16 @@ defaults:
   - reward: sam
   - qnet: lite
   - trainer: dqn
+  - run: default
   - logger: csv
   - _self_
 
 name: default  # experiment name: the first part of the run folder
 seed: 0  # first env reset seed; parallel workers take the next seeds of TorchRL's seed chain
 device: auto  # auto | cpu | cuda
+policy:  # what this run's checkpoints act as, rebuilt by herd.policies.registry (recorded in config.json)
+  type: spatial_q  # spatial_q: the greedy spatial Q actor with the env's low level
+  checkpoints: {}  # component -> checkpoint folder, for parts trained by another run (HeRD: diffusion)
 eval:
   layouts: [small_empty]  # evaluated after training, N greedy episodes each on fixed seeds
   episodes: 20
@@ -26,7 +30,7 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [logger, device, trainer.progress_bar, trainer.max_wall_minutes, trainer.threads,
+        exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.threads,
           eval.layouts, eval.episodes, eval.seed, eval.videos, eval.baselines, eval.overwrite]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   run:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from herd.policies.greedy_pusher import GreedyPusher
+from herd.policies.scripted_pusher import ScriptedPusher
 from herd.world import BoxDeliveryWorld
 from herd.world.config import NUM_ACTIONS
 from herd.world.layout import LAYOUT_NAMES, MIXED_LAYOUTS
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> dict:
     world = BoxDeliveryWorld({"layout": args.layout}, seed=args.seed)
     world.reset()
     rng = np.random.default_rng(args.seed)
-    greedy = GreedyPusher()
+    greedy = ScriptedPusher()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     totals = {"reward": 0.0, "robot_distance": 0.0, "odometry": 0.0, "boxes": 0, "steps": 0}
     start = time.perf_counter()

@@ -2,7 +2,8 @@
 
     python -m herd.evaluate runs/sam/+experiment=sam,env=small_empty --episodes 20 --baseline random
 
-The policy is rebuilt from the config stored in the checkpoint; every policy compared sees the same
+The policy is rebuilt by the policy registry from the config stored in the checkpoint (its `policy.type`);
+a component trained elsewhere comes from `--component NAME=FOLDER`. Every policy compared sees the same
 layouts (one seeded stream per layout, reference protocol). Results go to one folder per checkpoint,
 `<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `--out`; a folder that
 already holds results is refused unless `--overwrite` is given.
@@ -14,39 +15,23 @@ import argparse
 import contextlib
 import json
 import shutil
-import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import torch
 import yaml
 from omegaconf import OmegaConf
 from tqdm import tqdm
 
 from herd.envs import LAYOUTS, resolve_env_config
-from herd.evaluation.episodes import Policy, random_policy, run_episodes, table, write_results
-from herd.models import make_qnet
-from herd.models.dqn import make_qvalue_actor
-from herd.training.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
+from herd.evaluation.episodes import Policy, run_episodes, table, write_results
+from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, policy_type_of
+from herd.training.checkpoint import CheckpointError, resolve_checkpoint
 from herd.world.config import WorldConfig
 
-BASELINES = ("random",)
+BASELINES = tuple(name for name, spec in POLICY_TYPES.items() if not spec.components)  # need no training
 RESULTS = ("episodes.csv", "summary.json", "table.md", "videos")  # what write_results and the GIFs leave
 PROG = "python -m herd.evaluate"
-
-
-def checkpoint_policy(folder: Path) -> tuple[torch.nn.Module, dict]:
-    """(greedy Q actor, stored config) from a checkpoint folder; one CheckpointError if they do not fit."""
-    state, config = load_checkpoint(folder)
-    try:
-        net = make_qnet(config["qnet"]["name"], **(config["qnet"].get("kwargs") or {}))
-        net.load_state_dict(state["qnet"])
-    except (KeyError, TypeError, ValueError, RuntimeError) as err:
-        detail = textwrap.shorten(" ".join(str(err).split()), 160) or type(err).__name__
-        raise CheckpointError(f"checkpoint {folder}: its weights do not fit its config's qnet ({detail})") from None
-    net.eval()
-    return make_qvalue_actor(net), config
 
 
 def default_out_dir(folder: Path) -> Path:
@@ -56,6 +41,17 @@ def default_out_dir(folder: Path) -> Path:
         with contextlib.suppress(OSError, ValueError, KeyError):  # no readable score: plain `best`
             name = f"best_step_{int(json.loads((folder / 'score.json').read_text())['step']):08d}"
     return folder.parent.parent / "eval" / name
+
+
+def parse_components(items: list[str]) -> dict[str, str]:
+    """`NAME=FOLDER` strings as {component: folder}; one ValueError for a malformed one."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, folder = item.partition("=")
+        if not sep or not name.strip() or not folder.strip():
+            raise ValueError(f"--component expects NAME=FOLDER (e.g. diffusion=runs/diffusion/...), got {item!r}")
+        out[name.strip()] = folder.strip()
+    return out
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -99,6 +95,12 @@ def _world_field(key: str) -> bool:
 
 
 _MISSING = object()
+
+
+def checkpoint_label(config: dict) -> str:
+    """The policy's name in tables: `dqn` for a Q-network alone (as before the registry), else its type."""
+    name = policy_type_of(config)
+    return "dqn" if name == "spatial_q" else name
 
 
 def held_results(out_dir: Path) -> list[str]:
@@ -161,11 +163,13 @@ def prepare(
     config: dict | None = None,
     overwrite: bool = False,
     overrides: dict[str, Any] | None = None,
+    components: dict[str, str | Path] | None = None,
 ) -> Evaluation:
     """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError.
 
     `overrides` replaces dotted keys of the stored config (`{"env.controller.stop_rule": "main"}`); the
-    default output folder then names them.
+    default output folder then names them. `components` gives parts of the checkpoint's policy type
+    trained elsewhere (`{"diffusion": folder}`).
     """
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
@@ -176,8 +180,9 @@ def prepare(
     default_folder = out_dir is None
     if checkpoint is not None:
         folder = resolve_checkpoint(checkpoint)
-        actor, config = checkpoint_policy(folder)
-        policies["dqn"] = actor
+        loaded = load_policy(folder, components)
+        policies[checkpoint_label(loaded.config)] = loaded.module
+        config = loaded.config
         out_dir = out_dir or default_out_dir(folder)
     if config is None:
         raise ValueError("evaluate needs a checkpoint or a config")
@@ -204,7 +209,7 @@ def prepare(
             "(herd.train: eval.overwrite=true) or write elsewhere with --out"
         )
     for name in baselines:
-        policies[name] = random_policy(seed)
+        policies[name] = make_policy(name, seed=seed)
     return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite)
 
 
@@ -220,9 +225,12 @@ def evaluate(
     overwrite: bool = False,
     progress: bool = True,
     overrides: dict[str, Any] | None = None,
+    components: dict[str, str | Path] | None = None,
 ) -> dict[str, Any]:
     """Run the checkpoint's greedy policy and the named baselines; returns the summary."""
-    plan = prepare(checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite, overrides)
+    plan = prepare(
+        checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite, overrides, components
+    )
     return plan.run(progress)
 
 
@@ -245,6 +253,13 @@ def main(argv: list[str] | None = None) -> None:
         metavar="KEY=VALUE",
         help="replace a key of the checkpoint's config, e.g. env.controller.stop_rule=main (repeatable)",
     )
+    parser.add_argument(
+        "--component",
+        action="append",
+        default=[],
+        metavar="NAME=FOLDER",
+        help="a part of the checkpoint's policy trained elsewhere, e.g. diffusion=runs/diffusion/... (repeatable)",
+    )
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
@@ -252,6 +267,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--videos must be >= 0, got {args.videos}")
     try:
         overrides = parse_overrides(args.set)
+        components = parse_components(args.component)
         plan = prepare(
             args.checkpoint,
             args.layout,
@@ -262,6 +278,7 @@ def main(argv: list[str] | None = None) -> None:
             args.videos,
             overwrite=args.overwrite,
             overrides=overrides,
+            components=components,
         )
     except (CheckpointError, ValueError, FileExistsError) as err:
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")

@@ -1,4 +1,4 @@
-"""Train the spatial-action-map Double DQN (`python -m herd.train +experiment=sam env=small_empty`).
+"""Train a policy (`python -m herd.train +experiment=sam env=small_empty`) with the trainer the config names.
 
 The run folder (runs/<name>/<overrides>) is deterministic, so running the same command again resumes
 from its last checkpoint; at the end the greedy policy of `last` is evaluated on `eval.layouts`
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 
 import hydra
@@ -32,10 +33,13 @@ def log_eval(logger, summary: dict, step: int, prefix: str = "eval") -> None:
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict:
-    """Train (or resume) in `run_dir`, then evaluate `last` and `best`; what `main` does without Hydra."""
-    from herd.training.dqn_trainer import DQNTrainer
+    """Train (or resume) in `run_dir` with the trainer `trainer.name` names, then evaluate `last` and `best`.
 
-    with DQNTrainer(cfg, run_dir) as trainer:  # its one logger also logs the evaluations, and is closed
+    What `main` does without Hydra.
+    """
+    from herd.training.registry import trainer_class
+
+    with trainer_class(str(cfg.trainer.name))(cfg, run_dir) as trainer:  # one logger, also for the evaluations
         return _train_and_evaluate(trainer, cfg, run_dir)
 
 
@@ -54,7 +58,7 @@ def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
         best = Checkpointer(run_dir / "checkpoints").best()
         if best is not None:  # baselines are left out: their episodes are the ones in the table above
             step = json.loads((best / "score.json").read_text())["step"]
-            heading = f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on trainer.eval_seed)"
+            heading = f"test episodes (eval.seed={ev.seed}), best checkpoint (step {step}, picked on run.eval_seed)"
             result["eval_best"] = _final_evaluation(trainer, cfg, best, heading, "eval_best", (), result["frames"])
     return result
 
@@ -81,7 +85,7 @@ def _final_evaluation(
         return summary
     layouts = [str(layout) for layout in ev.layouts]
     plan = prepare(folder, layouts, int(ev.episodes), int(ev.seed), baselines, out_dir, int(ev.videos), None, overwrite)
-    summary = plan.run(progress=bool(cfg.trainer.progress_bar))
+    summary = plan.run(progress=bool(cfg.run.progress_bar))
     print(f"{heading}:")
     print(table(summary))
     print(plan.written())
@@ -103,12 +107,33 @@ def link_latest(run_dir: Path) -> Path:
     return link
 
 
+def check_before_start(cfg: DictConfig) -> None:
+    """The config problems that need no run folder: schema, trainer name, policy type, low level."""
+    from herd.training.registry import check_policy_config, trainer_class
+    from herd.training.settings import check_config
+
+    check_config(cfg)
+    trainer = trainer_class(str(cfg.trainer.name))
+    check_policy_config(cfg, trainer.PROVIDES)
+    trainer.check(cfg)
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> dict:
+    from herd.training.checkpoint import CheckpointError
+    from herd.training.settings import ConfigError
+
+    try:
+        check_before_start(cfg)
+    except ConfigError as err:
+        sys.exit(f"python -m herd.train: error: {' '.join(str(err).split())}")
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     print(f"run folder: {run_dir} (also {link_latest(run_dir)})", flush=True)
-    return train(cfg, run_dir)
+    try:
+        return train(cfg, run_dir)
+    except CheckpointError as err:  # e.g. the folder holds another config's checkpoints: nothing is touched
+        sys.exit(f"python -m herd.train: error: {err}")
 
 
 if __name__ == "__main__":

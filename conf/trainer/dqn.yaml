@@ -1,4 +1,5 @@
 # Double DQN over the spatial action map; defaults are the reference's (HERD_REFERENCE.md §8).
+name: dqn  # herd.training.registry: the trainer python -m herd.train runs
 total_steps: 60000  # env steps after the warm-up (the reference runs total + learning_starts)
 learning_starts: 1000  # uniform random actions before learning starts
 batch_size: 32
@@ -14,16 +15,3 @@ lr: 0.01
 momentum: 0.9
 weight_decay: 0.0001
 grad_clip: 10.0
-threads: 0  # torch CPU threads (0: torch's default; 1 is steadier when other jobs share the cores)
-num_envs: 1  # > 1: a ParallelEnv of that many workers
-checkpoint_every: 6000  # env steps
-log_every: 100  # env steps
-# Periodic greedy evaluation on eval.layouts, at the first episode end after each `eval_every` env steps
-# (0: off); each improvement (more boxes, then less distance) is written to checkpoints/best/.
-eval_every: 5000
-eval_episodes: 10  # greedy episodes per layout in each periodic evaluation
-eval_seed: 1000  # stream seed of the periodic evaluation: held out from the test seed eval.seed
-progress_bar: true
-channels_last: false  # CUDA only
-bf16: false  # autocast the Q-network's forward passes and the loss in bfloat16 (for CUDA; CPU runs it, slowly)
-max_wall_minutes: 0  # > 0: checkpoint and stop after this many minutes (resume by running again)

@@ -20,8 +20,8 @@ import torch
 from tensordict import TensorDict
 
 from herd.models import QNETS, make_qnet
-from herd.models.dqn import make_double_dqn, random_batch
 from herd.models.flops import count_flops, count_params
+from herd.training.double_dqn import make_double_dqn, random_batch
 
 
 def _sync(device: torch.device) -> None:

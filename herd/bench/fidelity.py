@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from herd.policies.greedy_pusher import GreedyPusher
+from herd.policies.scripted_pusher import ScriptedPusher
 from herd.world.config import NUM_ACTIONS
 from herd.world.world import BoxDeliveryWorld
 
@@ -23,7 +23,7 @@ from herd.world.world import BoxDeliveryWorld
 def run(
     layout: str, dt: float, episodes: int, steps: int, iterations: int, policy_name: str = "greedy", skip: bool = True
 ) -> dict:
-    greedy = GreedyPusher()
+    greedy = ScriptedPusher()
     boxes, distance, pushes = [], [], []
     start = time.perf_counter()
     for episode in range(episodes):

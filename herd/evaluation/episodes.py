@@ -20,22 +20,10 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from herd.envs import make_env
-from herd.world.config import NUM_ACTIONS
 from herd.world.render import VideoWriter
 
 Policy = Callable[[TensorDictBase], TensorDictBase]
 METRICS = ("boxes", "distance", "steps", "reward")
-
-
-def random_policy(seed: int) -> Policy:
-    """Uniform random pixels from a seeded generator (the random-goal baseline)."""
-    gen = torch.Generator().manual_seed(seed)
-
-    def act(td: TensorDictBase) -> TensorDictBase:
-        td["action"] = torch.randint(0, NUM_ACTIONS, (), generator=gen)
-        return td
-
-    return act
 
 
 def layout_digest(layout: Any) -> str:

@@ -7,15 +7,15 @@ from typing import Any
 
 import torch
 from tensordict.nn import TensorDictSequential
-from torchrl.data import Categorical, LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.data.replay_buffers import RandomSampler
-from torchrl.envs import EnvBase
+from torchrl.envs import Compose, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule
 
 from herd.envs import make_env, make_parallel_env
 from herd.models import make_qnet
-from herd.models.dqn import DoubleDQN, make_double_dqn
-from herd.world.config import NUM_ACTIONS
+from herd.policies.q_actor import make_egreedy_policy
+from herd.training.double_dqn import DoubleDQN, make_double_dqn
 
 # What a transition needs for the Double DQN loss; the rest of the env output is logged, not stored.
 BUFFER_KEYS = (
@@ -30,9 +30,9 @@ BUFFER_KEYS = (
 
 
 def set_threads(threads: int) -> None:
-    """trainer.threads > 0 pins torch's CPU threads (1 is steadier when other jobs share the cores)."""
+    """run.threads > 0 pins torch's CPU threads (1 is steadier when other jobs share the cores)."""
     if threads < 0:
-        raise ValueError(f"trainer.threads must be >= 0 (0: torch's default), got {threads}")
+        raise ValueError(f"run.threads must be >= 0 (0: torch's default), got {threads}")
     if threads:
         torch.set_num_threads(threads)
 
@@ -47,25 +47,25 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
-def build_env(cfg: Any, seed: int) -> EnvBase:
-    """The training env: one BoxDeliveryEnv, or a ParallelEnv of `trainer.num_envs` workers."""
-    workers = int(cfg.trainer.num_envs)
+def build_env(cfg: Any, seed: int | None) -> TransformedEnv:
+    """The training env: one BoxDeliveryEnv or a ParallelEnv of `run.num_envs` workers, with TorchRL's
+    StepCounter (`step_count`) and RewardSum (`episode_reward`) for the episode records."""
+    workers = int(cfg.run.num_envs)
     if workers < 1:
-        raise ValueError(f"trainer.num_envs must be >= 1, got {workers}")
-    if workers == 1:
-        return make_env(cfg, seed=seed)
-    return make_parallel_env(workers, cfg, seed=seed)
+        raise ValueError(f"run.num_envs must be >= 1, got {workers}")
+    env = make_env(cfg, seed=seed) if workers == 1 else make_parallel_env(workers, cfg, seed=seed)
+    return TransformedEnv(env, Compose(StepCounter(), RewardSum()))
 
 
 def build_qnet(cfg: Any, device: torch.device) -> torch.nn.Module:
     net = make_qnet(cfg.qnet.name, **dict(cfg.qnet.get("kwargs") or {})).to(device)
-    if device.type == "cuda" and cfg.trainer.channels_last:
+    if device.type == "cuda" and cfg.run.channels_last:
         net = net.to(memory_format=torch.channels_last)
     return net
 
 
 def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
-    """Double DQN of the reference; trainer.bf16 autocasts its forward passes and loss (on the batch's device)."""
+    """Double DQN of the reference; run.bf16 autocasts its forward passes and loss (on the batch's device)."""
     t = cfg.trainer
     return make_double_dqn(
         net,
@@ -75,25 +75,14 @@ def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
         momentum=t.momentum,
         weight_decay=t.weight_decay,
         grad_clip=t.grad_clip,
-        amp_dtype=torch.bfloat16 if t.bf16 else None,
+        amp_dtype=torch.bfloat16 if cfg.run.bf16 else None,
     )
 
 
 def build_exploration(cfg: Any, dqn: DoubleDQN, device: torch.device) -> tuple[TensorDictSequential, EGreedyModule]:
-    """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up.
-
-    The module lives on the policy's device, so its epsilon and random actions meet the actor's there.
-    """
+    """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up."""
     t = cfg.trainer
-    egreedy = EGreedyModule(
-        spec=Categorical(NUM_ACTIONS),
-        eps_init=t.eps_init,
-        eps_end=t.eps_end,
-        annealing_num_steps=t.eps_steps,
-        action_key="action",
-        device=device,
-    )
-    return TensorDictSequential(dqn.actor, egreedy), egreedy
+    return make_egreedy_policy(dqn.actor, t.eps_init, t.eps_end, t.eps_steps, device)
 
 
 def build_buffer(cfg: Any) -> TensorDictReplayBuffer:

@@ -1,4 +1,7 @@
-"""TorchRL Double DQN around a spatial Q-network (§8): actor, loss, target updater, optimiser, update."""
+"""The Double DQN algorithm of the reference (§8) from TorchRL parts: loss, target updater, optimiser, update.
+
+The acting side (the greedy Q actor and its epsilon-greedy wrapper) lives in herd.policies.q_actor.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +10,13 @@ from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDict, TensorDictBase
-from tensordict.nn import TensorDictModule
 from torch import nn
-from torchrl.data import Categorical
 from torchrl.modules import QValueActor
 from torchrl.objectives import DQNLoss, HardUpdate, ValueEstimators
 
 from herd.envs.specs import DISCOUNT_STEPS_KEY
 from herd.models.spatial_qnet import OBS_SHAPE
+from herd.policies.q_actor import make_qvalue_actor
 from herd.world.config import NUM_ACTIONS
 
 
@@ -23,12 +25,6 @@ def hard_update_interval(k: int) -> int:
     if int(k) != k or k < 1:
         raise ValueError(f"target copy period must be a positive integer, got {k}")
     return int(k) - 1
-
-
-def make_qvalue_actor(net: nn.Module) -> QValueActor:
-    """Greedy actor over the 9216 pixels: writes action, action_value and chosen_action_value."""
-    module = TensorDictModule(net, in_keys=["observation"], out_keys=["action_value"])
-    return QValueActor(module, spec=Categorical(NUM_ACTIONS))
 
 
 @dataclass

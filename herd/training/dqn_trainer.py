@@ -4,13 +4,13 @@ One run folder per experiment and overrides; starting the same command again res
 checkpoint. A checkpoint restores networks, target network, optimizer, target-copy counter, epsilon,
 counters, RNG states and the replay buffer (read only when training goes on: a finished run that is
 started again only evaluates). The pymunk scene is not checkpointed, so with one env
-checkpoints are taken at the first episode end after each `checkpoint_every` steps, together with the
+checkpoints are taken at the first episode end after each `run.checkpoint_every` steps, together with the
 world's RNG state at the start of the next episode: a killed run resumed from there replays exactly and
 ends with the same weights as an uninterrupted one. With `num_envs > 1` the workers' episodes in
 progress are lost at a resume; the resumed run starts fresh episodes and differs from then on.
 
-With `eval_every > 0` the greedy policy is also evaluated at those same episode ends after each
-`eval_every` steps, on held-out seeds (herd.training.periodic_eval), without changing training; each
+With `run.eval_every > 0` the greedy policy is also evaluated at those same episode ends after each
+`run.eval_every` steps, on held-out seeds (herd.training.periodic_eval), without changing training; each
 improvement of its score is written to `checkpoints/best/`.
 """
 
@@ -49,6 +49,8 @@ from herd.training.checkpoint import (
     set_rng_state,
 )
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
+from herd.training.registry import check_policy_config
+from herd.training.settings import ConfigError, check_config
 
 _log = logging.getLogger(__name__)
 
@@ -57,64 +59,63 @@ def check_low_level(cfg: Any) -> None:
     """Only `spfa` can be trained for now: the other low levels execute waypoints that no policy makes yet."""
     low_level = cfg.env.get("low_level", "spfa")
     if low_level != "spfa":
-        raise ValueError(
+        raise ConfigError(
             f"env.low_level={low_level}: the diffusion and herd low levels are not available yet for training "
             "(no low-level policy exists to produce their waypoints); use env.low_level=spfa"
         )
 
 
-class EpisodeTracker:
-    """Per-env running sums that become one record per finished episode."""
+class EpisodeRecords:
+    """One record per finished episode, from TorchRL's RewardSum (`episode_reward`) and StepCounter
+    (`step_count`) and the env's `boxes_total`.
 
-    def __init__(self) -> None:
-        self.reward: dict[int, float] = {}
-        self.distance: dict[int, float] = {}
-        self.steps: dict[int, int] = {}
-        self.finished: list[dict[str, float]] = []
+    The distance is summed here, per env: TorchRL 0.14's RewardSum only sums keys of the reward spec.
+    """
 
-    def add(self, flat: TensorDictBase) -> None:
-        envs = flat.get(("collector", "traj_ids"), None)
-        rewards = flat["next", "reward"].reshape(-1).tolist()
-        distance = flat["next", "robot_distance"].reshape(-1).tolist()
-        boxes = flat["next", "boxes_total"].reshape(-1).tolist()
-        done = flat["next", "done"].reshape(-1).tolist()
-        ids = envs.reshape(-1).tolist() if envs is not None else [0] * len(rewards)
-        for i, r, d, b, end in zip(ids, rewards, distance, boxes, done, strict=True):
-            self.reward[i] = self.reward.get(i, 0.0) + r
-            self.distance[i] = self.distance.get(i, 0.0) + d
-            self.steps[i] = self.steps.get(i, 0) + 1
-            if end:
-                self.finished.append(
-                    {
-                        "reward": self.reward.pop(i),
-                        "distance": self.distance.pop(i),
-                        "steps": self.steps.pop(i),
-                        "boxes": b,
-                    }
-                )
+    def __init__(self, num_envs: int) -> None:
+        self.distance = torch.zeros(num_envs, dtype=torch.float64)
 
-    def pop(self) -> list[dict[str, float]]:
-        out, self.finished = self.finished, []
-        return out
+    def add(self, batch: TensorDictBase) -> list[dict[str, float]]:
+        """Records of the episodes that end in a collected batch ([envs, time] or [time] for one env)."""
+        nxt = batch["next"].reshape(len(self.distance), -1)
+        finished = []
+        for env in range(len(self.distance)):
+            for t in range(nxt.shape[1]):
+                step = nxt[env, t]
+                self.distance[env] += float(step["robot_distance"])
+                if bool(step["done"]):
+                    finished.append(
+                        {
+                            "reward": float(step["episode_reward"]),
+                            "distance": float(self.distance[env]),
+                            "steps": int(step["step_count"]),
+                            "boxes": int(step["boxes_total"]),
+                        }
+                    )
+                    self.distance[env] = 0.0
+        return finished
 
 
 class DQNTrainer:
     """`DQNTrainer(cfg, run_dir).run()`: train, checkpoint, resume, and return the final counters."""
 
+    PROVIDES = ("qnet",)  # the policy components its checkpoints hold (herd.policies.registry)
+
+    @staticmethod
+    def check(cfg: Any) -> None:
+        """This trainer's own start-up checks (the schema is checked before): one ConfigError."""
+        check_options(cfg)
+        check_low_level(cfg)
+
     def __init__(self, cfg: Any, run_dir: str | Path) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
         self.config = OmegaConf.to_container(cfg, resolve=True)
-        t = cfg.trainer
-        for key in ("total_steps", "batch_size", "buffer_size", "frames_per_batch", "checkpoint_every", "log_every"):
-            if int(t[key]) < 1:
-                raise ValueError(f"trainer.{key} must be a positive integer, got {t[key]}")
-        if int(t.learning_starts) < 0 or int(t.updates_per_step) < 0:
-            raise ValueError("trainer.learning_starts and trainer.updates_per_step must be >= 0")
-        check_options(cfg)
-        check_low_level(cfg)
+        check_config(cfg)  # one error for every unknown, missing, mistyped or out-of-range key
+        check_policy_config(cfg, self.PROVIDES)
+        self.check(cfg)
         self.device = resolve_device(cfg.device)
-        set_threads(int(t.threads))
+        set_threads(int(cfg.run.threads))
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
@@ -122,7 +123,7 @@ class DQNTrainer:
         self.policy, self.egreedy = build_exploration(cfg, self.dqn, self.device)
         self.buffer = build_buffer(cfg)
         self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
-        self.validator = PeriodicEval(cfg, self.net, self.device) if int(t.eval_every) > 0 else None
+        self.validator = PeriodicEval(cfg, self.net, self.device) if int(cfg.run.eval_every) > 0 else None
         self.best: Score | None = None
         self.frames = 0  # env steps collected, warm-up included
         self.updates = 0
@@ -204,7 +205,7 @@ class DQNTrainer:
     def learn(self, updates: int) -> list[float]:
         """`updates` Double DQN steps on uniform replay samples; returns their losses.
 
-        With trainer.bf16, DoubleDQN.update autocasts the forward passes and the loss only: backward,
+        With run.bf16, DoubleDQN.update autocasts the forward passes and the loss only: backward,
         clipping and the SGD step stay in float32.
         """
         losses = []
@@ -215,13 +216,13 @@ class DQNTrainer:
         return losses
 
     def run(self) -> dict[str, Any]:
-        t = self.cfg.trainer
+        t, r = self.cfg.trainer, self.cfg.run
         target = int(t.total_steps) + int(t.learning_starts)
         if self.frames >= target:  # a finished run: nothing to train, so its buffer stays on disk
             return self.summary(finished=True)
         self._load_buffer()
         warmup_left = max(0, int(t.learning_starts) - self.frames)
-        single = int(t.num_envs) == 1
+        single = int(r.num_envs) == 1
         if self.resumed_from is None:
             env = build_env(self.cfg, seed=int(self.cfg.seed))
         elif single and self._episode_rng is not None:
@@ -232,7 +233,7 @@ class DQNTrainer:
         collector = Collector(
             env,
             self.policy,
-            frames_per_batch=int(t.frames_per_batch) * int(t.num_envs),
+            frames_per_batch=int(t.frames_per_batch) * int(r.num_envs),
             total_frames=target - self.frames,
             init_random_frames=warmup_left or None,
             policy_device=self.device,
@@ -244,13 +245,13 @@ class DQNTrainer:
             set_rng_state(self._rng_to_restore)
             self._rng_to_restore = None
         logger = self.logger
-        tracker = EpisodeTracker()
-        bar = tqdm(total=target, initial=self.frames, disable=not t.progress_bar, unit="step", dynamic_ncols=True)
+        records = EpisodeRecords(int(r.num_envs))
+        bar = tqdm(total=target, initial=self.frames, disable=not r.progress_bar, unit="step", dynamic_ncols=True)
         started = last_log_time = time.perf_counter()
         last_log_frames, last_log_updates = self.frames, self.updates
-        next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
-        next_log = (self.frames // int(t.log_every) + 1) * int(t.log_every)
-        every = int(t.eval_every)
+        next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)
+        next_log = (self.frames // int(r.log_every) + 1) * int(r.log_every)
+        every = int(r.eval_every)
         next_eval = (self.frames // every + 1) * every if every else None
         postfix: dict[str, str] = {}
         recent: list[dict[str, float]] = []
@@ -262,8 +263,7 @@ class DQNTrainer:
                 n = flat.numel()
                 self.frames += n
                 self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
-                tracker.add(flat)
-                done_eps = tracker.pop()
+                done_eps = records.add(batch)
                 self.episodes += len(done_eps)
                 recent = (recent + done_eps)[-20:]
                 if self.frames > int(t.learning_starts):
@@ -284,7 +284,7 @@ class DQNTrainer:
                     )
                     bar.set_postfix(postfix)
                     losses, last_log_time, last_log_frames, last_log_updates = [], now, self.frames, self.updates
-                    next_log += int(t.log_every)
+                    next_log += int(r.log_every)
                 # one env: only at an episode end, where the collector has just reset the world
                 boundary = not single or bool(flat["next", "done"][-1])
                 if boundary and single:
@@ -295,8 +295,8 @@ class DQNTrainer:
                     next_eval = (self.frames // every + 1) * every
                 if self.frames >= next_checkpoint and boundary:
                     self.save()
-                    next_checkpoint = (self.frames // int(t.checkpoint_every) + 1) * int(t.checkpoint_every)
-                limit = float(t.max_wall_minutes)
+                    next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)
+                limit = float(r.max_wall_minutes)
                 if limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target:
                     stopped_early = True
                     break

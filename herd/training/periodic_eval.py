@@ -1,7 +1,7 @@
 """Greedy evaluation during training on held-out seeds, and the score that picks the `best` checkpoint.
 
 The protocol is the final evaluation's (`run_episodes` over `eval.layouts`, greedy, no videos) but on
-the stream seed `trainer.eval_seed`, kept apart from the test seed `eval.seed`, so that `best` is not
+the stream seed `run.eval_seed`, kept apart from the test seed `eval.seed`, so that `best` is not
 chosen on the episodes it is finally reported on. It must not change training: the global RNG states
 and the network's mode are put back afterwards, and the training env is never touched.
 """
@@ -16,23 +16,24 @@ import torch
 from tensordict import TensorDictBase
 
 from herd.evaluation.episodes import METRICS, run_episodes
-from herd.models.dqn import make_qvalue_actor
+from herd.policies.q_actor import make_qvalue_actor
 from herd.training.checkpoint import rng_state, set_rng_state
+from herd.training.settings import ConfigError
 
 
 def check_options(cfg: Any) -> None:
     """One clear error at start-up for periodic-evaluation options that cannot work."""
-    t = cfg.trainer
-    if int(t.eval_every) < 0:
-        raise ValueError(f"trainer.eval_every must be >= 0 (0: off), got {t.eval_every}")
-    if int(t.eval_every) == 0:
+    r = cfg.run
+    if int(r.eval_every) < 0:
+        raise ConfigError(f"run.eval_every must be >= 0 (0: off), got {r.eval_every}")
+    if int(r.eval_every) == 0:
         return
-    if int(t.eval_episodes) < 1:
-        raise ValueError(f"trainer.eval_episodes must be positive, got {t.eval_episodes}")
-    if int(t.eval_seed) == int(cfg.eval.seed):
-        raise ValueError(
-            f"trainer.eval_seed ({t.eval_seed}) equals eval.seed ({cfg.eval.seed}): the best checkpoint would "
-            "be chosen on the test episodes; pick another trainer.eval_seed (or trainer.eval_every=0)"
+    if int(r.eval_episodes) < 1:
+        raise ConfigError(f"run.eval_episodes must be positive, got {r.eval_episodes}")
+    if int(r.eval_seed) == int(cfg.eval.seed):
+        raise ConfigError(
+            f"run.eval_seed ({r.eval_seed}) equals eval.seed ({cfg.eval.seed}): the best checkpoint would "
+            "be chosen on the test episodes; pick another run.eval_seed (or run.eval_every=0)"
         )
 
 
@@ -64,13 +65,13 @@ class PeriodicEval:
     """`PeriodicEval(cfg, net, device)(step)`: mean metrics over `eval_episodes` per layout, and a Score."""
 
     def __init__(self, cfg: Any, net: torch.nn.Module, device: torch.device) -> None:
-        t = cfg.trainer
+        r = cfg.run
         self.cfg = cfg
         self.net = net
         self.device = device
         self.actor = make_qvalue_actor(net)
-        self.episodes = int(t.eval_episodes)
-        self.seed = int(t.eval_seed)
+        self.episodes = int(r.eval_episodes)
+        self.seed = int(r.eval_seed)
         self.layouts = [str(layout) for layout in cfg.eval.layouts]
 
     def _act(self, td: TensorDictBase) -> TensorDictBase:

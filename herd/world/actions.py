@@ -38,6 +38,20 @@ def action_to_goal(action: int, robot_pose: np.ndarray, room_length: float, room
     return np.array([x0 + ratio * dx, y0 + ratio * dy])
 
 
+def goal_to_action(goal: np.ndarray, robot_pose: np.ndarray) -> int:
+    """The pixel of the robot-centric map nearest a world point (inverse of action_to_goal, clipped to the map).
+
+    Policies that choose a path rather than a pixel (scripted ones) still report the pixel they drive to.
+    """
+    dx, dy = float(goal[0]) - float(robot_pose[0]), float(goal[1]) - float(robot_pose[1])
+    c, s = math.cos(float(robot_pose[2])), math.sin(float(robot_pose[2]))
+    forward, left = dx * c + dy * s, -dx * s + dy * c
+    half = LOCAL_MAP_WIDTH_M / 2
+    col = min(max(round((half - left) * PX_PER_M), 0), LOCAL_MAP_PIXELS - 1)
+    row = min(max(round((half - forward) * PX_PER_M), 0), LOCAL_MAP_PIXELS - 1)
+    return row * LOCAL_MAP_PIXELS + col
+
+
 def path_pushes_box(path: np.ndarray, box_vertices: np.ndarray) -> bool:
     """True if the path's polyline comes within half a box size of any box (the shortest path pushes)."""
     if len(box_vertices) == 0:

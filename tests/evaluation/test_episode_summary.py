@@ -37,10 +37,11 @@ def test_no_failed_episode_shows_a_dash_and_rows_without_success_keep_the_old_co
 
 
 def test_an_episode_ended_by_inactivity_is_not_a_success():
-    from herd.evaluation.episodes import random_policy, run_episodes
+    from herd.evaluation.episodes import run_episodes
+    from herd.policies import RandomGoalPolicy
 
     cfg = {"env": {"layout": "small_empty", "inactivity_cutoff": 2}}
-    rows = run_episodes(random_policy(0), cfg, "small_empty", episodes=1, seed=1)
+    rows = run_episodes(RandomGoalPolicy(0), cfg, "small_empty", episodes=1, seed=1)
     assert rows[0]["success"] == 0 and rows[0]["steps"] == 2 and rows[0]["boxes"] < 10
 
 

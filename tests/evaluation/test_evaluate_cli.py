@@ -98,7 +98,7 @@ def _another_net(run: Path) -> Path:
         (["{run}/no_such_folder"], 1, "no checkpoint found"),
         (["corrupt"], 1, "no intact checkpoint"),
         (["corrupt/checkpoints/step_00000010"], 1, "state.pt is corrupt"),
-        (["another net"], 1, "its weights do not fit its config's qnet"),
+        (["another net"], 1, "its qnet weights do not fit its config"),
     ],
 )
 def test_bad_input_is_one_line_before_any_episode(argv, code, says, run, no_episodes, capsys):

@@ -17,7 +17,12 @@ from herd.training.checkpoint import (
     set_rng_state,
 )
 
-CONFIG = {"trainer": {"lr": 0.01, "progress_bar": True}, "qnet": {"name": "lite"}, "logger": {"backend": "csv"}}
+CONFIG = {
+    "trainer": {"lr": 0.01},
+    "run": {"progress_bar": True},
+    "qnet": {"name": "lite"},
+    "logger": {"backend": "csv"},
+}
 
 
 class FakeBuffer:
@@ -65,7 +70,7 @@ def test_another_config_is_named_in_the_error_but_free_keys_may_change(tmp_path)
     folder = Checkpointer(tmp_path).save(1, {"w": torch.zeros(1)}, CONFIG)
     other = json.loads(json.dumps(CONFIG))
     other["logger"]["backend"] = "none"
-    other["trainer"]["progress_bar"] = False
+    other["run"]["progress_bar"] = False
     load_checkpoint(folder, expected_config=other)  # logging and the bar do not change the run
     other["trainer"]["lr"] = 0.1
     with pytest.raises(CheckpointError, match="trainer.lr: 0.01 -> 0.1"):
@@ -80,8 +85,8 @@ def test_the_keys_free_on_resume_are_the_ones_left_out_of_the_run_folder_name(tm
     yaml_file.write_text("hydra:\n  job:\n    config:\n      override_dirname:\n        exclude_keys: [a, b.c]\n")
     assert run_free_keys(yaml_file) == ("a", "b.c")
     # the real list: every key conf/config.yaml leaves out of the run name may change on resume
-    saved = {"eval": {"layouts": ["small_empty"], "episodes": 20}, "trainer": {"threads": 0, "lr": 0.01}}
-    resumed = {"eval": {"layouts": ["large_columns"], "episodes": 5}, "trainer": {"threads": 1, "lr": 0.01}}
+    saved = {"eval": {"layouts": ["small_empty"], "episodes": 20}, "run": {"threads": 0}, "trainer": {"lr": 0.01}}
+    resumed = {"eval": {"layouts": ["large_columns"], "episodes": 5}, "run": {"threads": 1}, "trainer": {"lr": 0.01}}
     assert config_differences(saved, resumed) == []
     resumed["trainer"]["lr"] = 0.1
     assert config_differences(saved, resumed) == ["trainer.lr: 0.01 -> 0.1"]

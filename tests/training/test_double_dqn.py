@@ -6,7 +6,8 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.objectives import DQNLoss, HardUpdate
 
-from herd.models.dqn import hard_update_interval, make_double_dqn, make_qvalue_actor, random_batch
+from herd.policies.q_actor import make_qvalue_actor
+from herd.training.double_dqn import hard_update_interval, make_double_dqn, random_batch
 
 GAMMA = 0.99
 

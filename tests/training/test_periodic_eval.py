@@ -22,8 +22,8 @@ def _compose(*overrides: str):
 
 
 def test_eval_seed_equal_to_the_test_seed_is_refused_at_start_up(tmp_path):
-    cfg = _compose("trainer.eval_seed=1", "eval.seed=1")
-    with pytest.raises(ValueError, match=r"trainer\.eval_seed \(1\) equals eval\.seed \(1\)"):
+    cfg = _compose("run.eval_seed=1", "eval.seed=1")
+    with pytest.raises(ValueError, match=r"run\.eval_seed \(1\) equals eval\.seed \(1\)"):
         DQNTrainer(cfg, tmp_path)
     assert not (tmp_path / "checkpoints").exists()
 
@@ -38,7 +38,7 @@ def test_more_boxes_win_then_a_shorter_distance():
 
 
 def test_evaluation_restores_the_global_rngs_and_the_training_mode(monkeypatch):
-    cfg = _compose("trainer.eval_episodes=2", "eval.layouts=[small_empty,small_columns]")
+    cfg = _compose("run.eval_episodes=2", "eval.layouts=[small_empty,small_columns]")
     calls = []
 
     def fake_run_episodes(policy, env_cfg, layout, episodes, seed, **kwargs):

@@ -21,13 +21,13 @@ TINY = [
     "trainer.learning_starts=16",
     "trainer.batch_size=4",
     "trainer.buffer_size=64",
-    "trainer.checkpoint_every=24",
-    "trainer.log_every=20",
+    "run.checkpoint_every=24",
+    "run.log_every=20",
     "env.inactivity_cutoff=6",
     "eval.episodes=1",
     "eval.videos=0",
     "logger=csv",
-    "trainer.progress_bar=false",
+    "run.progress_bar=false",
 ]
 ENV = {**os.environ, "RL_LOGGING_LEVEL": "WARNING", "WANDB_MODE": "disabled"}
 
@@ -129,7 +129,7 @@ def test_another_config_is_refused_with_a_clear_error(uninterrupted):
     assert "written by another config" in out and "trainer.lr" in out
 
 
-MINI = ["trainer.batch_size=2", "trainer.buffer_size=16", "logger=none", "trainer.progress_bar=false"]
+MINI = ["trainer.batch_size=2", "trainer.buffer_size=16", "logger=none", "run.progress_bar=false"]
 
 
 def _train_to_end(*overrides: str) -> None:
@@ -176,7 +176,7 @@ def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tm
 
 
 # --- periodic evaluation and the best checkpoint --------------------------------------------------------
-WITH_EVAL = ("trainer.eval_every=24", "trainer.eval_episodes=1")
+WITH_EVAL = ("run.eval_every=24", "run.eval_episodes=1")
 
 
 def _logged(run_dir: Path, name: str) -> list[tuple[int, float]]:
@@ -236,7 +236,7 @@ def test_final_evaluation_reports_last_and_best_on_the_test_seeds(with_eval, tmp
 
 def test_a_resumed_run_keeps_a_better_earlier_best(tmp_path):
     overrides = (*WITH_EVAL, "trainer.total_steps=20", "eval.episodes=0")
-    first = _train(tmp_path, (*overrides, "trainer.max_wall_minutes=1e-9"))  # stops at the first episode end
+    first = _train(tmp_path, (*overrides, "run.max_wall_minutes=1e-9"))  # stops at the first episode end
     out, _ = first.communicate(timeout=300)
     assert first.returncode == 0 and '"finished": false' in out, out
     last = resolve_checkpoint(tmp_path)

@@ -5,8 +5,8 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
-from herd.models.dqn import random_batch
-from herd.training import builders
+from herd.policies import q_actor
+from herd.training.double_dqn import random_batch
 from herd.training.dqn_trainer import DQNTrainer
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
@@ -26,7 +26,7 @@ def _autocast_state() -> tuple[bool, torch.dtype | None]:
 
 
 def test_bf16_autocasts_the_forward_passes_and_the_loss_but_not_the_step(tmp_path, monkeypatch):
-    trainer = DQNTrainer(_compose("trainer.bf16=true", "device=cpu"), tmp_path)
+    trainer = DQNTrainer(_compose("run.bf16=true", "device=cpu"), tmp_path)
     trainer.buffer.extend(random_batch(8, torch.Generator().manual_seed(0)))
     seen: dict[str, list] = {"net": [], "loss": [], "clip": [], "step": []}
     trainer.net.register_forward_pre_hook(lambda *_: seen["net"].append(_autocast_state()))
@@ -63,12 +63,12 @@ def test_without_bf16_nothing_is_autocast(tmp_path):
 
 def test_exploration_is_built_on_the_trainer_device(tmp_path, monkeypatch):
     built = []
-    real = builders.EGreedyModule
+    real = q_actor.EGreedyModule
 
     def spy(*args, **kwargs):
         built.append(kwargs)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(builders, "EGreedyModule", spy)
+    monkeypatch.setattr(q_actor, "EGreedyModule", spy)
     trainer = DQNTrainer(_compose("device=cpu"), tmp_path)
     assert len(built) == 1 and built[0].get("device") == trainer.device == torch.device("cpu")

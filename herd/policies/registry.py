@@ -1,0 +1,178 @@
+"""One registry that rebuilds any policy from checkpoint folders.
+
+A checkpoint's `config.json` records `policy.type` (what the run's checkpoints act as) and `trainer.name`
+(what wrote them). A policy type names the trained components it is built from (`spatial_q`: a Q-network;
+HeRD later: a Q-network and a diffusion model); each component is read from the checkpoint that holds it,
+so a policy can be composed from more than one checkpoint:
+
+    policy = load_policy("runs/herd/...", components={"diffusion": "runs/diffusion/..."})
+    env.rollout(1000, policy.module)
+
+Register new types with `register_policy` and new components with `register_component`.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
+
+from herd.models import make_qnet
+from herd.policies.q_actor import make_qvalue_actor
+from herd.policies.random_goal import RandomGoalPolicy
+from herd.training.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
+
+# Checkpoints written before the registry existed hold a Q-network only, trained by the DQN trainer.
+LEGACY_POLICY_TYPE, LEGACY_TRAINER = "spatial_q", "dqn"
+
+
+@dataclass(frozen=True)
+class Component:
+    """A trained part a checkpoint can hold: its key in state.pt and how to rebuild it from the config."""
+
+    name: str
+    state_key: str
+    load: Callable[[Any, dict, Path], nn.Module]  # (state[state_key], the checkpoint's config, folder)
+
+
+@dataclass(frozen=True)
+class PolicyType:
+    """How to build one kind of policy from its components (all loaded, eval mode) and a seed."""
+
+    name: str
+    components: tuple[str, ...]
+    build: Callable[[Mapping[str, nn.Module], dict, int], TensorDictModuleBase]  # (parts, config, seed)
+    description: str
+
+
+@dataclass
+class LoadedPolicy:
+    """A rebuilt policy, the config of the checkpoint it came from, and where each component came from."""
+
+    type: str
+    module: TensorDictModuleBase
+    config: dict
+    sources: dict[str, Path] = field(default_factory=dict)
+
+
+COMPONENTS: dict[str, Component] = {}
+POLICY_TYPES: dict[str, PolicyType] = {}
+
+
+def register_component(component: Component) -> None:
+    COMPONENTS[component.name] = component
+
+
+def register_policy(policy_type: PolicyType) -> None:
+    unknown = [c for c in policy_type.components if c not in COMPONENTS]
+    if unknown:
+        raise ValueError(f"policy type {policy_type.name!r} needs unregistered component(s) {unknown}")
+    POLICY_TYPES[policy_type.name] = policy_type
+
+
+def policy_type_of(config: Mapping) -> str:
+    """The policy type a checkpoint's config records (legacy checkpoints: spatial_q)."""
+    return str((config.get("policy") or {}).get("type", LEGACY_POLICY_TYPE))
+
+
+def trainer_name_of(config: Mapping) -> str:
+    """The trainer a checkpoint's config records (legacy checkpoints: dqn)."""
+    return str((config.get("trainer") or {}).get("name", LEGACY_TRAINER))
+
+
+def check_policy_type(name: str) -> PolicyType:
+    if name not in POLICY_TYPES:
+        raise ValueError(f"unknown policy type {name!r}; registered: {', '.join(sorted(POLICY_TYPES))}")
+    return POLICY_TYPES[name]
+
+
+def make_policy(name: str, parts: Mapping[str, nn.Module] | None = None, config: dict | None = None, seed: int = 0):
+    """Build a registered policy from components already in memory (e.g. the trainer's own network)."""
+    policy_type = check_policy_type(name)
+    parts = dict(parts or {})
+    missing = [c for c in policy_type.components if c not in parts]
+    if missing:
+        raise ValueError(f"policy type {name!r} needs component(s) {missing}; given: {sorted(parts)}")
+    return policy_type.build(parts, config or {}, seed)
+
+
+def load_policy(
+    checkpoint: str | Path,
+    components: Mapping[str, str | Path] | None = None,
+    policy_type: str | None = None,
+    seed: int = 0,
+) -> LoadedPolicy:
+    """Rebuild the policy a checkpoint's config names, its components from the checkpoints that hold them.
+
+    A component comes from, in order: `components` (e.g. `--component diffusion=FOLDER`), the config's
+    `policy.checkpoints`, or the checkpoint itself. One CheckpointError or ValueError names what is
+    missing or does not fit, before anything runs.
+    """
+    folder = resolve_checkpoint(checkpoint)
+    state, config = load_checkpoint(folder)
+    name = policy_type or policy_type_of(config)
+    try:
+        spec = check_policy_type(name)
+    except ValueError as err:
+        raise CheckpointError(f"checkpoint {folder}: {err}") from None
+    given = {**((config.get("policy") or {}).get("checkpoints") or {}), **dict(components or {})}
+    unused = sorted(set(given) - set(spec.components))
+    if unused:
+        raise ValueError(f"policy type {name!r} has no component(s) {unused}; it is built from {spec.components}")
+    parts: dict[str, nn.Module] = {}
+    sources: dict[str, Path] = {}
+    for part in spec.components:
+        source, source_state, source_config = folder, state, config
+        if part in given:
+            source = resolve_checkpoint(given[part])
+            source_state, source_config = load_checkpoint(source)
+        parts[part] = _load_component(COMPONENTS[part], source, source_state, source_config, name)
+        sources[part] = source
+    return LoadedPolicy(name, spec.build(parts, config, seed).eval(), config, sources)
+
+
+def _load_component(component: Component, folder: Path, state: dict, config: dict, policy: str) -> nn.Module:
+    if component.state_key not in state:
+        raise CheckpointError(
+            f"policy type {policy!r} needs a {component.name} and checkpoint {folder} holds none; "
+            f"give one with --component {component.name}=FOLDER"
+        )
+    try:
+        module = component.load(state[component.state_key], config, folder)
+    except (KeyError, TypeError, ValueError, RuntimeError) as err:
+        detail = textwrap.shorten(" ".join(str(err).split()), 160) or type(err).__name__
+        raise CheckpointError(
+            f"checkpoint {folder}: its {component.name} weights do not fit its config ({detail})"
+        ) from None
+    return module.eval()
+
+
+def _load_qnet(weights: Any, config: dict, folder: Path) -> nn.Module:
+    qnet = config["qnet"]
+    net = make_qnet(qnet["name"], **(qnet.get("kwargs") or {}))
+    net.load_state_dict(weights)
+    return net
+
+
+register_component(Component("qnet", "qnet", _load_qnet))
+register_policy(
+    PolicyType(
+        "spatial_q",
+        ("qnet",),
+        lambda parts, config, seed: make_qvalue_actor(parts["qnet"]),
+        "greedy spatial Q actor over the 96x96 action map, shortest-path low level (SAM, no_diffusion)",
+    )
+)
+register_policy(
+    PolicyType(
+        "random",
+        (),
+        lambda parts, config, seed: RandomGoalPolicy(seed),
+        "a uniformly random pixel each step (the random-goal baseline)",
+    )
+)
