@@ -19,7 +19,8 @@ eval:
   layouts: [small_empty]  # evaluated after training, N greedy episodes each on fixed seeds
   episodes: 20
   seed: 1  # the reference protocol: one RandomState(1) stream per layout, its first reset skipped
-  videos: 1  # episodes per layout written to video (0: none)
+  videos: 1  # episodes per layout written to video (0: none): GIFs in the eval folder
+  log_videos: true  # also send them to the run's logger (TorchRL VideoRecorder; wandb/TensorBoard need moviepy)
   baselines: []  # also evaluate these on the same seeds: random
   overwrite: false  # a re-run shows the results already in eval/step_XXXXXXXX/ (true: evaluates again)
 
@@ -31,7 +32,7 @@ hydra:
         kv_sep: "="
         item_sep: ","
         exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.threads,
-          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.baselines, eval.overwrite]
+          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.log_videos, eval.baselines, eval.overwrite]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   run:
     dir: runs/${name}/${hydra:job.override_dirname}

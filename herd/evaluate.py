@@ -121,8 +121,11 @@ class Evaluation:
     out_dir: Path
     overwrite: bool = False
 
-    def run(self, progress: bool = True) -> dict[str, Any]:
-        """Play every policy on every layout (a tqdm bar on stderr), write the results; returns the summary."""
+    def run(self, progress: bool = True, logger: Any | None = None, step: int = 0) -> dict[str, Any]:
+        """Play every policy on every layout (a tqdm bar on stderr), write the results; returns the summary.
+
+        Given a TorchRL logger, the video episodes also go to it (at `step`), as well as to GIFs.
+        """
         if self.overwrite:  # asked for: no stale episode or GIF of the previous results stays beside the new
             for name in held_results(self.out_dir):
                 path = self.out_dir / name
@@ -144,6 +147,8 @@ class Evaluation:
                         self.videos,
                         name,
                         on_episode=lambda: bar.update(1),
+                        video_logger=logger,
+                        video_step=step,
                     )
         return write_results(rows, self.out_dir)
 

@@ -85,12 +85,27 @@ def _final_evaluation(
         return summary
     layouts = [str(layout) for layout in ev.layouts]
     plan = prepare(folder, layouts, int(ev.episodes), int(ev.seed), baselines, out_dir, int(ev.videos), None, overwrite)
-    summary = plan.run(progress=bool(cfg.run.progress_bar))
+    logger = trainer.logger if ev.get("log_videos", True) and video_logger_works(trainer.logger) else None
+    summary = plan.run(progress=bool(cfg.run.progress_bar), logger=logger, step=step)
     print(f"{heading}:")
     print(table(summary))
     print(plan.written())
     log_eval(trainer.logger, summary, step=step, prefix=prefix)
     return summary
+
+
+def video_logger_works(logger) -> bool:
+    """Whether the logger can take videos: wandb and TensorBoard encode them with moviepy (the `video` extra)."""
+    import importlib.util
+
+    from torchrl.record.loggers import CSVLogger
+
+    if logger is None:
+        return False
+    if isinstance(logger, CSVLogger) or importlib.util.find_spec("moviepy") is not None:
+        return True
+    print(f"videos are not sent to the {type(logger).__name__}: it needs moviepy (pip install -e '.[video]')")
+    return False
 
 
 def link_latest(run_dir: Path) -> Path:

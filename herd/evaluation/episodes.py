@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
+from torchrl.record import VideoRecorder
 
 from herd.envs import make_env
 from herd.world.render import VideoWriter
@@ -46,8 +47,14 @@ def run_episodes(
     policy_name: str = "policy",
     max_steps: int = 100_000,
     on_episode: Callable[[], None] | None = None,
+    video_logger: Any | None = None,
+    video_step: int = 0,
 ) -> list[dict[str, Any]]:
-    """One row per episode: boxes delivered, robot distance, odometry, steps, reward; `on_episode` after each."""
+    """One row per episode: boxes delivered, robot distance, odometry, steps, reward; `on_episode` after each.
+
+    The first `videos` episodes are rendered: to GIFs in `video_dir` and, given a TorchRL logger, through
+    TorchRL's VideoRecorder to that logger (`video/<policy>_<layout>_epNN` at `video_step`).
+    """
     if episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
     env = make_env(env_cfg, layout=layout)
@@ -58,11 +65,8 @@ def run_episodes(
         for episode in range(episodes):
             td = env.reset()
             layout_id = layout_digest(env.world.layout)
-            writer = None
-            if video_dir is not None and episode < videos:
-                video_dir.mkdir(parents=True, exist_ok=True)
-                writer = VideoWriter(video_dir / f"{policy_name}_{layout}_ep{episode:02d}.gif", fps=4)
-                writer.append(env.render())
+            frames = _Frames(video_dir, video_logger, f"{policy_name}_{layout}_ep{episode:02d}", episode < videos)
+            frames.append(env)
             totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
             for _ in range(max_steps):
                 td = policy(td)
@@ -73,13 +77,11 @@ def run_episodes(
                 totals["distance"] += float(nxt["robot_distance"])
                 totals["odometry"] += float(nxt["odometry"])
                 totals["boxes"] = int(nxt["boxes_total"])
-                if writer is not None:
-                    writer.append(env.render())
+                frames.append(env)
                 if bool(nxt["done"]):
                     break
                 td = nxt.clone()
-            if writer is not None:
-                writer.close()
+            frames.close(video_step)
             # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
             totals["success"] = int(env.world.num_boxes_left == 0)
             rows.append({"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals})
@@ -87,6 +89,33 @@ def run_episodes(
                 on_episode()
     env.close()
     return rows
+
+
+class _Frames:
+    """Where one episode's frames go: a GIF file, a logger's video (TorchRL VideoRecorder), both or neither."""
+
+    def __init__(self, video_dir: Path | None, logger: Any | None, name: str, wanted: bool) -> None:
+        self.writer = self.recorder = None
+        if wanted and video_dir is not None:
+            video_dir.mkdir(parents=True, exist_ok=True)
+            self.writer = VideoWriter(video_dir / f"{name}.gif", fps=4)
+        if wanted and logger is not None:
+            self.recorder = VideoRecorder(logger, tag=f"video/{name}", in_keys=["pixels"], fps=4)
+
+    def append(self, env: Any) -> None:
+        if self.writer is None and self.recorder is None:
+            return
+        frame = env.render()  # (H, W, 3) uint8
+        if self.writer is not None:
+            self.writer.append(frame)
+        if self.recorder is not None:
+            self.recorder(TensorDict(pixels=torch.from_numpy(frame)))
+
+    def close(self, step: int) -> None:
+        if self.writer is not None:
+            self.writer.close()
+        if self.recorder is not None:
+            self.recorder.dump(step=step)
 
 
 def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:

@@ -104,6 +104,7 @@ class EvalSettings:
     episodes: int
     seed: int
     videos: int
+    log_videos: bool
     baselines: list
     overwrite: bool
 
