@@ -231,6 +231,12 @@ class BoxDeliveryWorld:
         return path_pushes_box(path, self.scene.box_vertices())
 
     # --- recording, teleoperation, snapshots -------------------------------------------------
+    def observe(self) -> dict[str, np.ndarray]:
+        """The observation of the scene now, as reset and step return it (a policy asked between steps)."""
+        if self.layout is None:
+            raise RuntimeError("call reset() before observe()")
+        return self._observe()
+
     def low_dim_state(self) -> np.ndarray:
         """The 24-number `state` of the scene now (also mid-step, for motion recorders)."""
         layout, scene = self.layout, self.scene

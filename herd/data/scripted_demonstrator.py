@@ -1,0 +1,482 @@
+"""A scripted demonstrator that drives to a spatial goal the way the paper's human teleoperator did.
+
+The paper's demonstrations are a human driving to the SAM policy's goal "while strategically considering
+the most effective path": smooth paths, avoiding boxes that are better pushed later, grouping boxes
+against walls. No human is available here, so this module plans such a path and lets the world's own
+controller and physics drive it, recording a point every 0.3 m (reference §11). Heuristics, and why:
+
+1. Boxes cost, walls forbid. Routes are planned by Dijkstra on the world's robot configuration space
+   (static obstacles dilated by the robot radius, so no route touches a wall), with a per-cell cost
+   of 1 + penalty near boxes: `core_weight` within `box_core` of a box centre (closer than that, the
+   robot's 1.06 m wide bumper touches the box whatever its angle), falling linearly over `box_margin`
+   beyond it (the berth a human keeps). A metre in a box's core costs 1 + core_weight metres of floor,
+   so the demonstrator goes around a box whenever the detour adds less than about core_weight metres per
+   metre of contact avoided, and pushes through it otherwise (a box on the goal itself, a gap too narrow).
+   This is "boxes are obstacles when a box-free route exists at modest extra length", made continuous.
+2. Nudge only when cheap. A box that the plain shortest path would push, and whose push (along that path's
+   direction there) brings it closer to the receptacle or onto a nearby wall, costs `nudge_weight`
+   instead of core_weight: the route then pushes it on the way rather than detour, but no route detours
+   to reach it. Pushing it somewhere useless, or into open floor, is what the full weight avoids.
+3. Smooth, curvature-limited paths. The grid route is straightened (line-of-sight shortcuts that cost no
+   more than the route they replace, so they neither cut into box zones nor leave free space), then
+   each corner is replaced by a circular arc of radius `turn_radius` (1 m: the teleop's forward 0.25 m/s
+   over its turn 0.25 rad/s), shrunk where the arc would leave free space or cost more than the corner.
+   Sampled every `waypoint_spacing` m, consecutive headings then differ by less than the controller's
+   15 degree turn-in-place threshold, so the robot drives arcs instead of stopping at corners; only a
+   corner too tight for any arc (and the initial heading) is turned on the spot, as a teleoperator would.
+4. Safe end. The robot stops 0.6 m from the goal (the controller's and the teleop's "reached"). A goal
+   outside free space (on a wall, in a corner) is approached straight from its nearest free cell only
+   as far as the robot's hull keeps `wall_margin` from every static obstacle; a goal that cannot be
+   reached that way ends the drive short and is reported as not reached.
+5. Persistence. A pushed box can block the route (the controller stops at a collision or its step limit);
+   the demonstrator then replans from where it is, up to `max_replans` times.
+
+The demonstrator is deterministic: the same world state and goal give the same drive.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from herd.data.recording import RECORD_SPACING, Drive
+from herd.world.clearance import ROBOT_HULL, polygon_gap
+from herd.world.config import PX_PER_M
+from herd.world.recorder import MotionRecorder
+from herd.world.world import BoxDeliveryWorld
+
+DISTURB_THRESHOLD = 0.02  # m: a box whose centre moved more than this during a drive was disturbed
+
+
+@dataclass(frozen=True)
+class DemonstratorSettings:
+    """Every knob of the scripted demonstrator (recorded in each demonstration's metadata)."""
+
+    turn_radius: float = 1.0  # m, corner arcs (teleop: 0.25 m/s forward over 0.25 rad/s turning)
+    box_core: float = 0.9  # m from a box centre within which the robot's bumper touches it
+    box_margin: float = 0.5  # m beyond the core over which the box penalty fades out
+    core_weight: float = 3.0  # extra cost per metre inside a box's core
+    margin_weight: float = 0.5  # extra cost per metre at the inner edge of the margin
+    nudge_weight: float = 0.3  # core weight of a box worth pushing along the shortest path
+    nudge_progress: float = 0.5  # m of receptacle progress per metre pushed that makes a push useful
+    wall_nudge_distance: float = 1.2  # m: a box this close to a wall may be pushed onto it
+    shortcut_tolerance: float = 0.02  # a straight shortcut may cost this fraction more than the route
+    waypoint_spacing: float = 0.2  # m between the waypoints handed to the controller
+    wall_margin: float = 0.05  # m the robot's hull keeps from static obstacles on a final approach
+    reach: float = 0.6  # m: the goal is reached within this distance (controller and teleop)
+    max_replans: int = 3  # extra plans from where the robot stopped, if it stopped short
+    record_spacing: float = RECORD_SPACING  # m of robot motion between recorded points (reference: 0.3)
+    overhead: bool = False  # also record the overhead channel (96 x 96 uint8) at each point
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type in ("float", "int") and not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"demonstrator setting {f.name} must be a finite number >= 0, got {value!r}")
+        for name in ("turn_radius", "waypoint_spacing", "record_spacing", "reach", "box_core"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"demonstrator setting {name} must be positive, got {getattr(self, name)!r}")
+
+
+# --- compiled grid routines ---------------------------------------------------------------------
+@njit(cache=True)
+def _heap_push(keys, nodes, size, key, node):
+    k = size
+    keys[k], nodes[k] = key, node
+    while k > 0:
+        parent = (k - 1) // 2
+        if keys[parent] <= keys[k]:
+            break
+        keys[parent], keys[k] = keys[k], keys[parent]
+        nodes[parent], nodes[k] = nodes[k], nodes[parent]
+        k = parent
+    return size + 1
+
+
+@njit(cache=True)
+def _heap_pop(keys, nodes, size):
+    key, node = keys[0], nodes[0]
+    size -= 1
+    keys[0], nodes[0] = keys[size], nodes[size]
+    k = 0
+    while True:
+        a, b, m = 2 * k + 1, 2 * k + 2, k
+        if a < size and keys[a] < keys[m]:
+            m = a
+        if b < size and keys[b] < keys[m]:
+            m = b
+        if m == k:
+            break
+        keys[m], keys[k] = keys[k], keys[m]
+        nodes[m], nodes[k] = nodes[k], nodes[m]
+        k = m
+    return key, node, size
+
+
+@njit(cache=True)
+def _cost_dijkstra(free, cost, si, sj, target):
+    """8-connected Dijkstra on `free`; an edge costs its length (px) times the mean cost of its cells.
+
+    Stops once the flat `target` is settled (target < 0: settles everything). Returns (g, parent).
+    """
+    rows, cols = free.shape
+    n = rows * cols
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, np.int64)
+    done = np.zeros(n, np.bool_)
+    cap = 8 * n + 1
+    keys = np.empty(cap)
+    nodes = np.empty(cap, np.int64)
+    s = si * cols + sj
+    g[s] = 0.0
+    size = _heap_push(keys, nodes, 0, 0.0, s)
+    while size > 0:
+        d, u, size = _heap_pop(keys, nodes, size)
+        if done[u]:
+            continue
+        done[u] = True
+        if u == target:
+            break
+        i, j = u // cols, u % cols
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                ni, nj = i + di, j + dj
+                if (di == 0 and dj == 0) or ni < 0 or nj < 0 or ni >= rows or nj >= cols:
+                    continue
+                v = ni * cols + nj
+                if done[v] or not free[ni, nj]:
+                    continue
+                step = 1.4142135623730951 if di != 0 and dj != 0 else 1.0
+                nd = d + step * 0.5 * (cost[i, j] + cost[ni, nj])
+                if nd < g[v]:
+                    g[v] = nd
+                    parent[v] = u
+                    size = _heap_push(keys, nodes, size, nd, v)
+    return g, parent
+
+
+@njit(cache=True)
+def _polyline_cost(free, cost, xs, ys, step, exempt):
+    """(integral of cost along the polyline in m, every sample on free space or inside an exempt disc).
+
+    `exempt` rows are (x, y, r): discs around a start or goal that lie off the free space.
+    """
+    rows, cols = free.shape
+    total = 0.0
+    ok = True
+    for k in range(xs.shape[0] - 1):
+        x0, y0, x1, y1 = xs[k], ys[k], xs[k + 1], ys[k + 1]
+        length = math.hypot(x1 - x0, y1 - y0)
+        n = max(1, int(math.ceil(length / step)))
+        for m in range(n + 1):
+            t = m / n
+            x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+            i = min(max(int(math.floor(rows / 2 - y * 9.6)), 0), rows - 1)
+            j = min(max(int(math.floor(cols / 2 + x * 9.6)), 0), cols - 1)
+            if m < n:
+                total += cost[i, j] * length / n
+            if not free[i, j]:
+                inside = False
+                for e in range(exempt.shape[0]):
+                    if math.hypot(x - exempt[e, 0], y - exempt[e, 1]) <= exempt[e, 2]:
+                        inside = True
+                if not inside:
+                    ok = False
+    return total, ok
+
+
+@njit(cache=True)
+def _shortcut(free, cost, xs, ys, g_m, tolerance, exempt):
+    """Greedy line-of-sight straightening: from each kept point, the farthest point whose straight
+    segment stays free and costs at most (1 + tolerance) times the route it replaces (+ 1 cm)."""
+    n = xs.shape[0]
+    keep = [0]
+    i = 0
+    seg_x = np.empty(2)
+    seg_y = np.empty(2)
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1:
+            seg_x[0], seg_x[1], seg_y[0], seg_y[1] = xs[i], xs[j], ys[i], ys[j]
+            c, ok = _polyline_cost(free, cost, seg_x, seg_y, 0.05, exempt)
+            if ok and c <= (g_m[j] - g_m[i]) * (1.0 + tolerance) + 0.01:
+                break
+            j -= 1
+        keep.append(j)
+        i = j
+    return np.array(keep)
+
+
+# --- the demonstrator ---------------------------------------------------------------------------
+class ScriptedDemonstrator:
+    """Drives the world's robot to a goal along a smooth, box-aware path, recording every 0.3 m."""
+
+    def __init__(self, **settings: Any) -> None:
+        known = {f.name for f in fields(DemonstratorSettings)}
+        unknown = sorted(set(settings) - known)
+        if unknown:
+            raise ValueError(f"unknown scripted demonstrator setting(s) {unknown}; known: {sorted(known)}")
+        self.config = DemonstratorSettings(**settings)
+        self.settings: dict[str, Any] = asdict(self.config)
+
+    # planning ---------------------------------------------------------------------------------
+    def cost_map(self, world: BoxDeliveryWorld, route: np.ndarray) -> np.ndarray:
+        """Per-cell cost 1 + box penalty (module docstring, heuristics 1 and 2) on the world's map."""
+        cfg, geom = self.config, world.geom
+        boxes = world.scene.box_centers()
+        cost = np.ones((geom.rows, geom.cols))
+        if len(boxes) == 0:
+            return cost
+        centres = geom.pixel_to_world(np.stack(np.mgrid[0 : geom.rows, 0 : geom.cols], axis=-1) + 0.5)
+        reach = cfg.box_core + cfg.box_margin
+        for box in boxes:
+            weight = cfg.nudge_weight if self._worth_nudging(world, box, route) else cfg.core_weight
+            lo = geom.world_to_pixel(box + (-reach, reach))
+            hi = geom.world_to_pixel(box + (reach, -reach)) + 1
+            window = (slice(lo[0], hi[0]), slice(lo[1], hi[1]))
+            d = np.hypot(*(centres[window] - box).transpose(2, 0, 1))
+            fade = np.clip((reach - d) / max(cfg.box_margin, 1e-9), 0.0, 1.0) * cfg.margin_weight
+            pen = np.where(d < cfg.box_core, weight, fade * (weight / cfg.core_weight if cfg.core_weight else 1.0))
+            cost[window] = np.maximum(cost[window], 1.0 + pen)
+        return cost
+
+    def _worth_nudging(self, world: BoxDeliveryWorld, box: np.ndarray, route: np.ndarray) -> bool:
+        """Would the shortest route push this box, usefully (toward the receptacle or onto a near wall)?"""
+        cfg = self.config
+        a, b = route[:-1], route[1:]
+        seg = b - a
+        t = np.clip(np.einsum("ij,ij->i", box - a, seg) / np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12), 0, 1)
+        closest = a + t[:, None] * seg
+        dist = np.hypot(*(closest - box).T)
+        k = int(np.argmin(dist))
+        if dist[k] >= cfg.box_core or np.hypot(*seg[k]) < 1e-9:
+            return False
+        u = seg[k] / np.hypot(*seg[k])
+        planner = world.planner
+        push = 0.5
+        if planner.receptacle_distance(box) - planner.receptacle_distance(box + push * u) >= cfg.nudge_progress * push:
+            return True
+        clearance, geom = world.cspaces.clearance, world.geom
+        here, there = (clearance[tuple(geom.world_to_pixel(p))] for p in (box, box + push * u))
+        return bool(here < cfg.wall_nudge_distance and there < here - 0.2 * push)
+
+    def _safe_end(self, world: BoxDeliveryWorld, near: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Where a path into a goal off the free space may end (heuristic 4), and whether it reaches."""
+        cfg = self.config
+        offset = goal - near
+        dist = float(np.hypot(*offset))
+        if dist < 1e-9:
+            return goal, True
+        u = offset / dist
+        heading = math.atan2(u[1], u[0])
+        c, s = math.cos(heading), math.sin(heading)
+        hull = ROBOT_HULL @ np.array([[c, s], [-s, c]])
+        statics = world.layout.static_polygons
+        best = 0.0
+        for along in np.arange(0.05, dist + 1e-9, 0.05):
+            centre = near + along * u
+            if min(polygon_gap(hull + centre, np.asarray(p, dtype=float)) for p in statics) < cfg.wall_margin:
+                break
+            best = along
+        if dist - best < cfg.reach - 0.05:  # the robot stops within reach of the goal before its last safe point
+            return goal, True
+        return near + best * u, False
+
+    def plan(self, world: BoxDeliveryWorld, goal: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(waypoints (N, 2) from the robot, whether they end within reach of the goal)."""
+        cfg, geom, planner = self.config, world.geom, world.planner
+        start = world.robot_pose[:2].copy()
+        goal = np.asarray(goal, dtype=np.float64)
+        free = np.ascontiguousarray(world.cspaces.free, dtype=np.bool_)
+        cost = self.cost_map(world, planner.shortest_path(start, goal, True))
+        si, sj = planner.snap_source(start)
+        ti, tj = planner.snap_source(goal)
+        g, parent = _cost_dijkstra(free, cost, si, sj, ti * geom.cols + tj)
+        cut_off = not np.isfinite(g[ti * geom.cols + tj])
+        if cut_off:  # the goal's cell is not connected to the robot's: the reachable cell nearest to it
+            g, parent = _cost_dijkstra(free, cost, si, sj, -1)
+            reached = np.flatnonzero(np.isfinite(g))
+            centres = geom.pixel_to_world(np.stack(np.unravel_index(reached, free.shape), axis=-1) + 0.5)
+            ti, tj = divmod(int(reached[np.argmin(np.hypot(*(centres - goal).T))]), geom.cols)
+        cells = [ti * geom.cols + tj]
+        while parent[cells[-1]] >= 0:
+            cells.append(int(parent[cells[-1]]))
+        cells = np.array(cells[::-1])
+        g_m = g[cells] / PX_PER_M  # route cost (m) up to each cell
+        pts = geom.pixel_to_world(np.stack(np.divmod(cells, geom.cols), axis=-1) + 0.5)
+        if len(cells) == 1:  # start and goal in one cell
+            pts, g_m = np.repeat(pts, 2, axis=0), np.zeros(2)
+        pts[0] = start
+        if not cut_off and free[tuple(geom.world_to_pixel(goal))]:
+            pts[-1] = goal
+            end, reaches, approach = goal, True, False
+        elif cut_off:
+            end, reaches, approach = pts[-1], bool(np.hypot(*(pts[-1] - goal)) < cfg.reach - 0.05), False
+        else:
+            (end, reaches), approach = self._safe_end(world, pts[-1], goal), True
+        exempt = self._exempt(world, start, pts[1])
+        keep = _shortcut(free, cost, pts[:, 0].copy(), pts[:, 1].copy(), g_m, cfg.shortcut_tolerance, exempt)
+        corners = pts[keep]
+        if approach and np.hypot(*(end - corners[-1])) > 1e-9:
+            corners = np.vstack([corners, end])
+        curve = self._round_corners(corners, free, cost, exempt)
+        return self._resample(curve), reaches
+
+    def _exempt(self, world: BoxDeliveryWorld, start: np.ndarray, first_free: np.ndarray) -> np.ndarray:
+        """A disc around a start off the free space (a robot that stopped near a wall may leave it)."""
+        if world.planner._free[tuple(world.geom.world_to_pixel(start))]:
+            return np.zeros((0, 3))
+        return np.array([[start[0], start[1], float(np.hypot(*(first_free - start))) + 0.15]])
+
+    def _round_corners(self, corners: np.ndarray, free: np.ndarray, cost: np.ndarray, exempt: np.ndarray) -> np.ndarray:
+        """Each interior corner as an arc of radius <= turn_radius that stays free and costs no more."""
+        out = [corners[0]]
+        n = len(corners)
+        for k in range(1, n - 1):
+            prev, here, nxt = corners[k - 1], corners[k], corners[k + 1]
+            v_in, v_out = here - prev, nxt - here
+            l_in, l_out = np.hypot(*v_in), np.hypot(*v_out)
+            if l_in < 1e-9 or l_out < 1e-9:
+                continue
+            u_in, u_out = v_in / l_in, v_out / l_out
+            turn = math.atan2(u_in[0] * u_out[1] - u_in[1] * u_out[0], float(u_in @ u_out))
+            if abs(turn) < math.radians(2):
+                out.append(here)
+                continue
+            # legs are shared with the neighbouring corners, except the first and the last
+            t_max = min(l_in * (1.0 if k == 1 else 0.5), l_out * (1.0 if k == n - 2 else 0.5))
+            tangent = min(self.config.turn_radius * math.tan(abs(turn) / 2), t_max)
+            legs = np.stack([here - tangent * u_in, here, here + tangent * u_out])
+            leg_cost, _ = _polyline_cost(free, cost, legs[:, 0].copy(), legs[:, 1].copy(), 0.05, exempt)
+            arc = None
+            for _ in range(5):
+                cand = _arc(here, u_in, u_out, turn, tangent)
+                c, ok = _polyline_cost(free, cost, cand[:, 0].copy(), cand[:, 1].copy(), 0.05, exempt)
+                if ok and c <= leg_cost * (1.0 + self.config.shortcut_tolerance) + 0.01:
+                    arc = cand
+                    break
+                tangent *= 0.5
+            out.extend(arc if arc is not None else [here])
+        out.append(corners[-1])
+        return np.array(out)
+
+    def _resample(self, curve: np.ndarray) -> np.ndarray:
+        """Waypoints every ~waypoint_spacing m along the curve, keeping its ends and sharp corners."""
+        seg = np.hypot(*np.diff(curve, axis=0).T)
+        curve = np.vstack([curve[0], curve[1:][seg > 1e-9]])
+        if len(curve) < 2:
+            return np.vstack([curve[0], curve[0]])
+        d = np.diff(curve, axis=0)
+        heads = np.arctan2(d[:, 1], d[:, 0])
+        turns = np.abs((np.diff(heads) + math.pi) % (2 * math.pi) - math.pi)
+        sharp = np.flatnonzero(turns > math.radians(10)) + 1  # vertices a waypoint must sit on
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*d.T))])
+        marks = {0.0, float(s[-1]), *map(float, s[sharp])}
+        pieces = sorted(marks)
+        samples = []
+        for a, b in zip(pieces[:-1], pieces[1:], strict=True):
+            n = max(1, int(math.ceil((b - a) / self.config.waypoint_spacing)))
+            samples.extend(np.linspace(a, b, n + 1)[:-1])
+        samples.append(s[-1])
+        out = np.stack([np.interp(samples, s, curve[:, 0]), np.interp(samples, s, curve[:, 1])], axis=1)
+        out[0], out[-1] = curve[0], curve[-1]
+        return out
+
+    # driving ----------------------------------------------------------------------------------
+    def drive(self, world: BoxDeliveryWorld, goal: np.ndarray) -> Drive:
+        """Drive the robot to `goal` through the world's controller and physics, recording (reference §11).
+
+        Each plan is one `world.step(path=...)`, so deliveries and the episode's counters stay the
+        world's. The record: a point every record_spacing m of robot motion with the state then, and
+        the goal as the last point with the state at the end.
+        """
+        cfg = self.config
+        goal = np.asarray(goal, dtype=np.float64).reshape(2)
+        if not np.all(np.isfinite(goal)):
+            raise ValueError(f"goal must be a finite (x, y) point, got {goal!r}")
+        start = world.robot_pose[:2].copy()
+        ids_before = list(world.scene.box_ids)
+        boxes_before = world.scene.box_centers()
+        at_start: dict[str, Any] = {}
+
+        def first_point(w: BoxDeliveryWorld) -> None:  # what the turn on the spot and the first 0.3 m moved
+            if not at_start:
+                at_start.update(disturbed_boxes(ids_before, boxes_before, w))
+
+        rec = MotionRecorder(spacing=cfg.record_spacing, overhead=cfg.overhead, on_point=first_point)
+        shortest = world.planner.shortest_path(start, goal, True)
+        info: dict[str, Any] = {
+            "shortest_length": float(np.hypot(*np.diff(shortest, axis=0).T).sum()),
+            "planned_length": 0.0,
+            "odometry": 0.0,
+            "collision": False,
+            "physics_steps": 0,
+            "plans": 0,
+            "stop_reasons": [],
+            "boxes_delivered": 0,
+        }
+        reached = bool(np.hypot(*(start - goal)) < cfg.reach)  # already there: a teleoperator would not move
+        for _ in range(0 if reached else cfg.max_replans + 1):
+            path, reaches = self.plan(world, goal)
+            if float(np.hypot(*np.diff(path, axis=0).T).sum()) < 1e-3:  # nowhere nearer to go
+                break
+            r = world.step(path=path, recorder=rec)
+            info["plans"] += 1
+            info["planned_length"] += float(np.hypot(*np.diff(path, axis=0).T).sum())
+            info["odometry"] += r.odometry
+            info["collision"] |= bool(r.collision or r.collision_any)
+            info["physics_steps"] += r.physics_steps
+            info["stop_reasons"].append(r.stop_reason)
+            info["boxes_delivered"] += r.boxes_delivered
+            reached = bool(np.hypot(*(world.robot_pose[:2] - goal)) < cfg.reach)
+            if reached or not reaches or r.terminated or r.truncated:
+                break
+        info.update(disturbed_boxes(ids_before, boxes_before, world))
+        info["boxes_disturbed_at_start"] = at_start.get("boxes_disturbed", info["boxes_disturbed"])
+        info["reached"] = reached
+        positions = [*rec.positions, goal]
+        states = [*rec.states, world.low_dim_state()]
+        overhead = np.stack([*rec.overhead, world.overhead_channel()]) if cfg.overhead else None
+        return Drive(
+            positions=np.array(positions),
+            states=np.array(states),
+            goal=goal,
+            overhead=overhead,
+            reached=reached,
+            info=info,
+        )
+
+
+def _arc(corner: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, turn: float, tangent: float) -> np.ndarray:
+    """Points of the circular arc tangent to both legs of a corner, `tangent` m from it on each leg."""
+    a = corner - tangent * u_in
+    radius = tangent / math.tan(abs(turn) / 2)
+    left = np.array([-u_in[1], u_in[0]]) * math.copysign(1.0, turn)  # towards the turn
+    centre = a + radius * left
+    start_angle = math.atan2(*(a - centre)[::-1])
+    n = max(2, int(math.ceil(abs(turn) * radius / 0.05)) + 1)
+    angles = start_angle + np.linspace(0.0, turn, n)
+    return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def disturbed_boxes(ids_before: list[int], centres_before: np.ndarray, world: BoxDeliveryWorld) -> dict[str, Any]:
+    """Boxes moved more than DISTURB_THRESHOLD (delivered ones count), their total displacement, and
+    their progress: how much nearer the receptacle they are by the world's box distance (delivered: all)."""
+    now = dict(zip(world.scene.box_ids, world.scene.box_centers(), strict=True))
+    distance = world.planner.receptacle_distance
+    moved, total, progress = 0, 0.0, 0.0
+    for box_id, before in zip(ids_before, centres_before, strict=True):
+        if box_id not in now:
+            moved += 1
+            progress += distance(before)
+            continue
+        d = float(np.hypot(*(now[box_id] - before)))
+        total += d
+        if d > DISTURB_THRESHOLD:
+            moved += 1
+            progress += distance(before) - distance(now[box_id])
+    return {"boxes_disturbed": int(moved), "box_displacement": total, "box_progress": float(progress)}
