@@ -7,7 +7,8 @@ room the goal source picks `per_room` goals in turn, as a collection does; befor
 snapshotted and restored twice, into the demonstrator's world and into a second world that follows the
 world's shortest path to the same goal (the SAM low level), so both start from bit-identical states.
 The demonstrator's world carries on to the next goal. Measured per pair: goal reached (within 0.6 m),
-collisions with static obstacles (the main body penetrating one at any physics step), driven length,
+collisions with static obstacles (the main body penetrating one at any physics step; also the closest
+gap between the whole hull and a static at the recorded points and the end), driven length,
 boxes disturbed (centre moved > 2 cm, delivered ones count), the turning between recorded points, the
 recorded points and the wall time of the drive alone.
 """
@@ -27,7 +28,7 @@ import numpy as np
 
 from herd.data.goals import make_goal_source
 from herd.data.recording import MAX_POINTS, MIN_POINTS, RECORD_SPACING
-from herd.data.scripted_demonstrator import ScriptedDemonstrator, disturbed_boxes
+from herd.data.scripted_demonstrator import DriveWatch, ScriptedDemonstrator
 from herd.world.recorder import MotionRecorder
 from herd.world.world import BoxDeliveryWorld
 
@@ -37,14 +38,8 @@ REACH = 0.6
 
 def shortest_drive(world: BoxDeliveryWorld, goal: np.ndarray) -> dict[str, Any]:
     """Follow the world's shortest path to `goal` once (what SAM's low level does), measured as a drive."""
-    ids, centres = list(world.scene.box_ids), world.scene.box_centers()
-    at_start: dict[str, Any] = {}
-
-    def first_point(w: BoxDeliveryWorld) -> None:
-        if not at_start:
-            at_start.update(disturbed_boxes(ids, centres, w))
-
-    rec = MotionRecorder(spacing=RECORD_SPACING, on_point=first_point)
+    watch = DriveWatch(world)
+    rec = MotionRecorder(spacing=RECORD_SPACING, on_point=watch)
     start = time.perf_counter()
     path = world.plan_path(goal)
     r = world.step(path=path, recorder=rec)
@@ -58,8 +53,7 @@ def shortest_drive(world: BoxDeliveryWorld, goal: np.ndarray) -> dict[str, Any]:
         "points": np.array([*rec.positions, goal]),
         "seconds": seconds,
         "path": path,
-        **(moved := disturbed_boxes(ids, centres, world)),
-        "boxes_disturbed_at_start": at_start.get("boxes_disturbed", moved["boxes_disturbed"]),
+        **watch.finish(world),
     }
 
 
@@ -110,7 +104,9 @@ def run(
                     "goal_kind": str(getattr(source, "last_kind", None) or "policy"),
                     "goal_distance": float(np.hypot(*(goal - snap.robot_pose[:2]))),
                     "reached": drive.reached,
+                    "goal_reachable": info["goal_reachable"],
                     "collision": info["collision"],
+                    "wall_gap": info["wall_gap"],
                     "odometry": info["odometry"],
                     "planned_length": info["planned_length"],
                     "shortest_length": info["shortest_length"],
@@ -126,6 +122,7 @@ def run(
                     "sharp_turns": int(np.sum(turning(drive.positions[:-1]) > 30)),
                     "base_reached": base["reached"],
                     "base_collision": base["collision"],
+                    "base_wall_gap": base["wall_gap"],
                     "base_odometry": base["odometry"],
                     "base_boxes_disturbed": base["boxes_disturbed"],
                     "base_boxes_disturbed_at_start": base["boxes_disturbed_at_start"],
@@ -163,7 +160,9 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     col = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     n = len(rows)
     both = col["reached"] & col["base_reached"]
-    ratio = col["odometry"][both] / np.maximum(col["base_odometry"][both], 1e-9)
+    # per demo only where the shortest path drives 1 m or more: a ratio to a few centimetres means nothing
+    long = both & (col["base_odometry"] >= 1.0)
+    ratio = col["odometry"][long] / col["base_odometry"][long]
     planned = col["planned_length"] / np.maximum(col["shortest_length"], 1e-9)
     kinds = sorted({str(k) for k in col["goal_kind"]})
     dist, base_dist = col["boxes_disturbed"], col["base_boxes_disturbed"]
@@ -173,6 +172,9 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "rooms": int(col["room"].max()) + 1,
         "reached_rate": float(col["reached"].mean()),
         "reached_rate_shortest": float(col["base_reached"].mean()),
+        # goals with a final approach that keeps the hull off every static (others lie deep in a corner)
+        "goals_reachable": int(col["goal_reachable"].sum()),
+        "reached_rate_reachable": float(col["reached"][col["goal_reachable"]].mean()),
         "reached_rate_by_goal_kind": {k: float(col["reached"][col["goal_kind"] == k].mean()) for k in kinds},
         "goal_kind_counts": {k: int(np.sum(col["goal_kind"] == k)) for k in kinds},
         "boxes_disturbed_by_goal_kind": {
@@ -181,6 +183,12 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         },
         "collisions": int(col["collision"].sum()),
         "collisions_shortest": int(col["base_collision"].sum()),
+        # the hull (bumper and wheels too, which pymunk lets pass through walls) within 4 cm of a static:
+        # touching, with the 2 cm rounding of the robot's shapes and of the corner fillets
+        "wall_touches": int(np.sum(col["wall_gap"] < 0.04)),
+        "wall_touches_shortest": int(np.sum(col["base_wall_gap"] < 0.04)),
+        "wall_gap_min": float(col["wall_gap"].min()),
+        "wall_gap_min_shortest": float(col["base_wall_gap"].min()),
         "length_ratio_driven_total": float(col["odometry"][both].sum() / max(col["base_odometry"][both].sum(), 1e-9)),
         "length_ratio_driven_mean": float(ratio.mean()),
         "length_ratio_driven_median": float(np.median(ratio)),
@@ -262,9 +270,11 @@ def picture(shown: list[dict[str, Any]], path: Path, columns: int = 3) -> None:
 ROWS = (  # (label, demonstrator key, shortest-path key, format)
     ("goal reached (within 0.6 m)", "reached_rate", "reached_rate_shortest", "{:.1%}"),
     ("demos with a static collision", "collisions", "collisions_shortest", "{}"),
+    ("demos whose hull came within 4 cm of a static", "wall_touches", "wall_touches_shortest", "{}"),
+    ("closest hull-static gap (m)", "wall_gap_min", "wall_gap_min_shortest", "{:.3f}"),
     ("boxes disturbed per demo", "boxes_disturbed_mean", "boxes_disturbed_mean_shortest", "{:.2f}"),
     (
-        "  of which before the first point",
+        "boxes disturbed before the first recorded point",
         "boxes_disturbed_at_start_mean",
         "boxes_disturbed_at_start_mean_shortest",
         "{:.2f}",
@@ -287,8 +297,10 @@ def markdown(summary: dict[str, Any], command: str) -> str:
     lines += [
         "",
         f"- {s['demos']} demos in {s['rooms']} rooms; goal kinds {s['goal_kind_counts']}; reached by kind {reach}",
+        f"- goals with a safe final approach: {s['goals_reachable']}, reached {s['reached_rate_reachable']:.1%}",
         f"- driven length over the shortest path's (pairs where both reached): total "
-        f"{s['length_ratio_driven_total']:.3f}, per demo mean {s['length_ratio_driven_mean']:.3f}, median "
+        f"{s['length_ratio_driven_total']:.3f}, per demo (shortest >= 1 m) mean {s['length_ratio_driven_mean']:.3f}, "
+        "median "
         f"{s['length_ratio_driven_median']:.3f}, p90 {s['length_ratio_driven_p90']:.3f}; planned length over the "
         f"shortest path's: {s['length_ratio_planned_mean']:.3f}",
         f"- boxes disturbed, demonstrator over shortest path: {s['boxes_disturbed_ratio']:.3f} "

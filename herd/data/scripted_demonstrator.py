@@ -5,14 +5,16 @@ the most effective path": smooth paths, avoiding boxes that are better pushed la
 against walls. No human is available here, so this module plans such a path and lets the world's own
 controller and physics drive it, recording a point every 0.3 m (reference §11). Heuristics, and why:
 
-1. Boxes cost, walls forbid. Routes are planned by Dijkstra on the world's robot configuration space
-   (static obstacles dilated by the robot radius, so no route touches a wall), with a per-cell cost
-   of 1 + penalty near boxes: `core_weight` within `box_core` of a box centre (closer than that, the
-   robot's 1.06 m wide bumper touches the box whatever its angle), falling linearly over `box_margin`
-   beyond it (the berth a human keeps). A metre in a box's core costs 1 + core_weight metres of floor,
-   so the demonstrator goes around a box whenever the detour adds less than about core_weight metres per
-   metre of contact avoided, and pushes through it otherwise (a box on the goal itself, a gap too narrow).
-   This is "boxes are obstacles when a box-free route exists at modest extra length", made continuous.
+1. Boxes cost, walls forbid. Routes are planned by Dijkstra over the cells where the robot's centre is
+   at least `wall_clearance` (0.72 m) from static obstacles: there it can turn on the spot without its
+   bumper (0.654 m from the centre) grazing a wall, which the world's own 0.659 m c-space, in 0.104 m
+   cells, does not guarantee. Each cell costs 1 + a penalty near boxes: `core_weight` within `box_core`
+   of a box centre (closer than that, the robot's 1.06 m wide bumper touches the box whatever its
+   angle), falling linearly over `box_margin` beyond it (the berth a human keeps). A metre in a box's
+   core costs 1 + core_weight metres of floor, so the demonstrator goes around a box whenever the
+   detour adds less than about core_weight metres per metre of contact avoided, and pushes through it
+   otherwise (a box on the goal itself, a gap too narrow). This is "boxes are obstacles when a box-free
+   route exists at modest extra length", made continuous.
 2. Nudge only when cheap. A box that the plain shortest path would push, and whose push (along that path's
    direction there) brings it closer to the receptacle or onto a nearby wall, costs `nudge_weight`
    instead of core_weight: the route then pushes it on the way rather than detour, but no route detours
@@ -24,10 +26,13 @@ controller and physics drive it, recording a point every 0.3 m (reference §11).
    Sampled every `waypoint_spacing` m, consecutive headings then differ by less than the controller's
    15 degree turn-in-place threshold, so the robot drives arcs instead of stopping at corners; only a
    corner too tight for any arc (and the initial heading) is turned on the spot, as a teleoperator would.
-4. Safe end. The robot stops 0.6 m from the goal (the controller's and the teleop's "reached"). A goal
-   outside free space (on a wall, in a corner) is approached straight from its nearest free cell only
-   as far as the robot's hull keeps `wall_margin` from every static obstacle; a goal that cannot be
-   reached that way ends the drive short and is reported as not reached.
+4. Safe end. The robot stops within 0.6 m of the goal (the controller's and the teleop's "reached"). A
+   goal off the free space (on a wall, in a corner: policies' pixels are clipped to the room) is driven
+   into along a straight line, chosen among 36 directions, on which every pose the robot may hold
+   (heading within 15 degrees, 5 cm either side) keeps `wall_margin` from every static obstacle until
+   it is within reach; the robot lines up on that line `approach_lead` m inside the free space first,
+   since the controller cuts a sharp corner by up to its 0.6 m arrival radius. A goal with no such line
+   (deep in a corner fillet) ends the drive at its nearest free cell and is reported as not reached.
 5. Persistence. A pushed box can block the route (the controller stops at a collision or its step limit);
    the demonstrator then replans from where it is, up to `max_replans` times.
 
@@ -40,12 +45,15 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+import cv2
 import numpy as np
 from numba import njit
+from scipy import ndimage
 
 from herd.data.recording import RECORD_SPACING, Drive
 from herd.world.clearance import ROBOT_HULL, polygon_gap
 from herd.world.config import PX_PER_M
+from herd.world.grid import disk
 from herd.world.recorder import MotionRecorder
 from herd.world.world import BoxDeliveryWorld
 
@@ -66,7 +74,10 @@ class DemonstratorSettings:
     wall_nudge_distance: float = 1.2  # m: a box this close to a wall may be pushed onto it
     shortcut_tolerance: float = 0.02  # a straight shortcut may cost this fraction more than the route
     waypoint_spacing: float = 0.2  # m between the waypoints handed to the controller
+    wall_clearance: float = 0.72  # m from the robot's centre to static obstacles on a route (turns on the spot)
     wall_margin: float = 0.05  # m the robot's hull keeps from static obstacles on a final approach
+    approach_run: float = 1.0  # m: longest straight final approach off the free space into a wall goal
+    approach_lead: float = 1.0  # m of that straight line driven inside the free space first, to line up
     reach: float = 0.6  # m: the goal is reached within this distance (controller and teleop)
     max_replans: int = 3  # extra plans from where the robot stopped, if it stopped short
     record_spacing: float = RECORD_SPACING  # m of robot motion between recorded points (reference: 0.3)
@@ -222,6 +233,7 @@ class ScriptedDemonstrator:
             raise ValueError(f"unknown scripted demonstrator setting(s) {unknown}; known: {sorted(known)}")
         self.config = DemonstratorSettings(**settings)
         self.settings: dict[str, Any] = asdict(self.config)
+        self._space: tuple | None = None  # (the room's static map, free cells, nearest free cell)
 
     # planning ---------------------------------------------------------------------------------
     def cost_map(self, world: BoxDeliveryWorld, route: np.ndarray) -> np.ndarray:
@@ -264,79 +276,137 @@ class ScriptedDemonstrator:
         here, there = (clearance[tuple(geom.world_to_pixel(p))] for p in (box, box + push * u))
         return bool(here < cfg.wall_nudge_distance and there < here - 0.2 * push)
 
-    def _safe_end(self, world: BoxDeliveryWorld, near: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, bool]:
-        """Where a path into a goal off the free space may end (heuristic 4), and whether it reaches."""
-        cfg = self.config
-        offset = goal - near
-        dist = float(np.hypot(*offset))
-        if dist < 1e-9:
-            return goal, True
-        u = offset / dist
-        heading = math.atan2(u[1], u[0])
-        c, s = math.cos(heading), math.sin(heading)
-        hull = ROBOT_HULL @ np.array([[c, s], [-s, c]])
-        statics = world.layout.static_polygons
-        best = 0.0
-        for along in np.arange(0.05, dist + 1e-9, 0.05):
-            centre = near + along * u
-            if min(polygon_gap(hull + centre, np.asarray(p, dtype=float)) for p in statics) < cfg.wall_margin:
-                break
-            best = along
-        if dist - best < cfg.reach - 0.05:  # the robot stops within reach of the goal before its last safe point
-            return goal, True
-        return near + best * u, False
+    def _hull_clear(self, statics: list[np.ndarray], centre: np.ndarray, heading: float) -> bool:
+        """The robot's hull at `centre`, headings within 15 degrees of `heading`, 5 cm either side of the
+        line (the controller's tracking), keeps wall_margin from every static obstacle."""
+        side = np.array([-math.sin(heading), math.cos(heading)])
+        for h in heading + np.radians((-15.0, -7.5, 0.0, 7.5, 15.0)):
+            hull = ROBOT_HULL @ np.array([[math.cos(h), math.sin(h)], [-math.sin(h), math.cos(h)]])
+            for lateral in (-0.05, 0.0, 0.05):
+                placed = hull + centre + lateral * side
+                if any(polygon_gap(placed, p) < self.config.wall_margin for p in statics):
+                    return False
+        return True
+
+    def final_approach(
+        self, world: BoxDeliveryWorld, goal: np.ndarray, free: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(free point to line up at, where the path ends, whether it reaches) for a goal off the free space.
+
+        Heuristic 4: the robot ends a drive into a wall or corner on a straight line from a free point,
+        stopping within `reach` of the goal; every pose on that line keeps wall_margin. Of the directions
+        (every 10 degrees) that allow it, the one with the shortest run off the free space wins. Without
+        one, the drive ends at the goal's nearest free cell (not reached).
+        """
+        cfg, geom = self.config, world.geom
+        statics = [np.asarray(p, dtype=np.float64) for p in world.layout.static_polygons]
+        stop = cfg.reach - 0.1  # where the check ends: the robot stops before this, within reach
+        best: tuple[float, np.ndarray, np.ndarray] | None = None
+        for angle in np.radians(np.arange(0.0, 360.0, 10.0)):
+            u = np.array([math.cos(angle), math.sin(angle)])  # driving direction, into the goal
+            runs = np.arange(0.0, cfg.approach_run + 1e-9, 0.05)
+            line = [goal - (stop + r) * u for r in runs]
+            entry = next((k for k, q in enumerate(line) if free[tuple(geom.world_to_pixel(q))]), None)
+            if entry is None or (best is not None and runs[entry] >= best[0]):
+                continue
+            if all(self._hull_clear(statics, q, angle) for q in line[: entry + 1]):
+                best = (float(runs[entry]), line[entry], u)
+        if best is None:
+            i, j = geom.world_to_pixel(goal)
+            nearest = self.free_space(world)[1]
+            near = geom.pixel_to_world(np.array([nearest[0, i, j], nearest[1, i, j]]) + 0.5)
+            return near, near, bool(np.hypot(*(near - goal)) < cfg.reach - 0.05)
+        # line up `approach_lead` m before the entry, inside the free space: the controller cuts a sharp
+        # corner by up to its 0.6 m arrival radius, and must be back on the line when it leaves the free space
+        entry, u = best[1], best[2]
+        lead = next(
+            (b for b in np.arange(cfg.approach_lead, 0.0, -0.1) if free[tuple(geom.world_to_pixel(entry - b * u))]),
+            0.0,
+        )
+        return entry - lead * u, goal, True
+
+    def free_space(self, world: BoxDeliveryWorld) -> tuple[np.ndarray, np.ndarray]:
+        """(free cells, nearest free cell of every cell) for the robot's centre: static obstacles dilated
+        by wall_clearance, enough to turn on the spot anywhere (the bumper reaches 0.654 m from the
+        centre; the world's c-space, 0.659 m in 0.104 m cells, leaves cells where a turn grazes a wall).
+        Computed once per room."""
+        if self._space is not None and self._space[0] is world.static_map:
+            return self._space[1], self._space[2]
+        radius = int(math.ceil(self.config.wall_clearance * PX_PER_M))
+        occupied = (world.static_map != 0).astype(np.uint8)
+        free = cv2.dilate(occupied, disk(radius)) == 0
+        if not free.any():
+            free = np.ascontiguousarray(world.cspaces.free, dtype=np.bool_)
+        nearest = ndimage.distance_transform_edt(~free, return_distances=False, return_indices=True)
+        self._space = (world.static_map, free, nearest)
+        return free, nearest
 
     def plan(self, world: BoxDeliveryWorld, goal: np.ndarray) -> tuple[np.ndarray, bool]:
         """(waypoints (N, 2) from the robot, whether they end within reach of the goal)."""
-        cfg, geom, planner = self.config, world.geom, world.planner
+        cfg, geom = self.config, world.geom
         start = world.robot_pose[:2].copy()
         goal = np.asarray(goal, dtype=np.float64)
-        free = np.ascontiguousarray(world.cspaces.free, dtype=np.bool_)
-        cost = self.cost_map(world, planner.shortest_path(start, goal, True))
-        si, sj = planner.snap_source(start)
-        ti, tj = planner.snap_source(goal)
+        free, nearest = self.free_space(world)
+
+        def snap(xy: np.ndarray) -> tuple[int, int]:
+            i, j = geom.world_to_pixel(xy)
+            return int(nearest[0, i, j]), int(nearest[1, i, j])
+
+        def centre(cell: tuple[int, int]) -> np.ndarray:
+            return geom.pixel_to_world(np.array(cell) + 0.5)
+
+        cost = self.cost_map(world, world.planner.shortest_path(start, goal, True))
+        approach = not free[tuple(geom.world_to_pixel(goal))]
+        target, end, reaches = goal, goal, True
+        if approach:  # heuristic 4: a straight, checked final approach from a free point
+            target, end, reaches = self.final_approach(world, goal, free)
+            approach = reaches
+        si, sj = snap(start)
+        ti, tj = snap(target)
         g, parent = _cost_dijkstra(free, cost, si, sj, ti * geom.cols + tj)
-        cut_off = not np.isfinite(g[ti * geom.cols + tj])
-        if cut_off:  # the goal's cell is not connected to the robot's: the reachable cell nearest to it
+        if not np.isfinite(g[ti * geom.cols + tj]):  # cut off from the robot: the reachable cell nearest it
             g, parent = _cost_dijkstra(free, cost, si, sj, -1)
             reached = np.flatnonzero(np.isfinite(g))
             centres = geom.pixel_to_world(np.stack(np.unravel_index(reached, free.shape), axis=-1) + 0.5)
             ti, tj = divmod(int(reached[np.argmin(np.hypot(*(centres - goal).T))]), geom.cols)
+            target, approach = centre((ti, tj)), False
+            end, reaches = target, bool(np.hypot(*(target - goal)) < cfg.reach - 0.05)
         cells = [ti * geom.cols + tj]
         while parent[cells[-1]] >= 0:
             cells.append(int(parent[cells[-1]]))
         cells = np.array(cells[::-1])
         g_m = g[cells] / PX_PER_M  # route cost (m) up to each cell
         pts = geom.pixel_to_world(np.stack(np.divmod(cells, geom.cols), axis=-1) + 0.5)
-        if len(cells) == 1:  # start and goal in one cell
+        if len(cells) == 1:  # start and target in one cell
             pts, g_m = np.repeat(pts, 2, axis=0), np.zeros(2)
-        pts[0] = start
-        if not cut_off and free[tuple(geom.world_to_pixel(goal))]:
-            pts[-1] = goal
-            end, reaches, approach = goal, True, False
-        elif cut_off:
-            end, reaches, approach = pts[-1], bool(np.hypot(*(pts[-1] - goal)) < cfg.reach - 0.05), False
-        else:
-            (end, reaches), approach = self._safe_end(world, pts[-1], goal), True
-        exempt = self._exempt(world, start, pts[1])
+        pts[0], pts[-1] = start, target
+        exempt = self._exempt(start, pts[1], free, geom)
         keep = _shortcut(free, cost, pts[:, 0].copy(), pts[:, 1].copy(), g_m, cfg.shortcut_tolerance, exempt)
         corners = pts[keep]
         if approach and np.hypot(*(end - corners[-1])) > 1e-9:
             corners = np.vstack([corners, end])
-        curve = self._round_corners(corners, free, cost, exempt)
+        # the final approach into a goal off the free space stays the straight line _safe_end checked
+        curve = self._round_corners(corners, free, cost, exempt, keep_last=approach)
         return self._resample(curve), reaches
 
-    def _exempt(self, world: BoxDeliveryWorld, start: np.ndarray, first_free: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _exempt(start: np.ndarray, first: np.ndarray, free: np.ndarray, geom: Any) -> np.ndarray:
         """A disc around a start off the free space (a robot that stopped near a wall may leave it)."""
-        if world.planner._free[tuple(world.geom.world_to_pixel(start))]:
+        if free[tuple(geom.world_to_pixel(start))]:
             return np.zeros((0, 3))
-        return np.array([[start[0], start[1], float(np.hypot(*(first_free - start))) + 0.15]])
+        return np.array([[start[0], start[1], float(np.hypot(*(first - start))) + 0.15]])
 
-    def _round_corners(self, corners: np.ndarray, free: np.ndarray, cost: np.ndarray, exempt: np.ndarray) -> np.ndarray:
-        """Each interior corner as an arc of radius <= turn_radius that stays free and costs no more."""
+    def _round_corners(
+        self, corners: np.ndarray, free: np.ndarray, cost: np.ndarray, exempt: np.ndarray, keep_last: bool = False
+    ) -> np.ndarray:
+        """Each interior corner as an arc of radius <= turn_radius that stays free and costs no more
+        (`keep_last`: the last corner stays sharp)."""
         out = [corners[0]]
         n = len(corners)
         for k in range(1, n - 1):
+            if keep_last and k == n - 2:
+                out.append(corners[k])
+                continue
             prev, here, nxt = corners[k - 1], corners[k], corners[k + 1]
             v_in, v_out = here - prev, nxt - here
             l_in, l_out = np.hypot(*v_in), np.hypot(*v_out)
@@ -399,15 +469,8 @@ class ScriptedDemonstrator:
         if not np.all(np.isfinite(goal)):
             raise ValueError(f"goal must be a finite (x, y) point, got {goal!r}")
         start = world.robot_pose[:2].copy()
-        ids_before = list(world.scene.box_ids)
-        boxes_before = world.scene.box_centers()
-        at_start: dict[str, Any] = {}
-
-        def first_point(w: BoxDeliveryWorld) -> None:  # what the turn on the spot and the first 0.3 m moved
-            if not at_start:
-                at_start.update(disturbed_boxes(ids_before, boxes_before, w))
-
-        rec = MotionRecorder(spacing=cfg.record_spacing, overhead=cfg.overhead, on_point=first_point)
+        watch = DriveWatch(world)
+        rec = MotionRecorder(spacing=cfg.record_spacing, overhead=cfg.overhead, on_point=watch)
         shortest = world.planner.shortest_path(start, goal, True)
         info: dict[str, Any] = {
             "shortest_length": float(np.hypot(*np.diff(shortest, axis=0).T).sum()),
@@ -422,6 +485,7 @@ class ScriptedDemonstrator:
         reached = bool(np.hypot(*(start - goal)) < cfg.reach)  # already there: a teleoperator would not move
         for _ in range(0 if reached else cfg.max_replans + 1):
             path, reaches = self.plan(world, goal)
+            info.setdefault("goal_reachable", reaches)  # a safe final approach exists (heuristic 4)
             if float(np.hypot(*np.diff(path, axis=0).T).sum()) < 1e-3:  # nowhere nearer to go
                 break
             r = world.step(path=path, recorder=rec)
@@ -435,8 +499,8 @@ class ScriptedDemonstrator:
             reached = bool(np.hypot(*(world.robot_pose[:2] - goal)) < cfg.reach)
             if reached or not reaches or r.terminated or r.truncated:
                 break
-        info.update(disturbed_boxes(ids_before, boxes_before, world))
-        info["boxes_disturbed_at_start"] = at_start.get("boxes_disturbed", info["boxes_disturbed"])
+        info.update(watch.finish(world))
+        info.setdefault("goal_reachable", True)
         info["reached"] = reached
         positions = [*rec.positions, goal]
         states = [*rec.states, world.low_dim_state()]
@@ -461,6 +525,37 @@ def _arc(corner: np.ndarray, u_in: np.ndarray, u_out: np.ndarray, turn: float, t
     n = max(2, int(math.ceil(abs(turn) * radius / 0.05)) + 1)
     angles = start_angle + np.linspace(0.0, turn, n)
     return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def hull_static_gap(world: BoxDeliveryWorld) -> float:
+    """Distance (m) from the robot's hull (every shape, rounding excluded) to the nearest static obstacle."""
+    x, y, th = world.robot_pose
+    c, s = math.cos(th), math.sin(th)
+    hull = ROBOT_HULL @ np.array([[c, s], [-s, c]]) + (x, y)
+    return min(polygon_gap(hull, np.asarray(p, dtype=np.float64)) for p in world.layout.static_polygons)
+
+
+class DriveWatch:
+    """A recorder's `on_point`: what a drive had moved by its first recorded point (the turn on the spot
+    and the first 0.3 m, from where the last drive left the robot), and the hull's closest approach to
+    static obstacles at the recorded points and the end."""
+
+    def __init__(self, world: BoxDeliveryWorld) -> None:
+        self.ids, self.centres = list(world.scene.box_ids), world.scene.box_centers()
+        self.at_start: int | None = None
+        self.wall_gap = hull_static_gap(world)
+
+    def __call__(self, world: BoxDeliveryWorld) -> None:
+        if self.at_start is None:
+            self.at_start = disturbed_boxes(self.ids, self.centres, world)["boxes_disturbed"]
+        self.wall_gap = min(self.wall_gap, hull_static_gap(world))
+
+    def finish(self, world: BoxDeliveryWorld) -> dict[str, Any]:
+        """boxes_disturbed, box_displacement, box_progress, boxes_disturbed_at_start, wall_gap."""
+        out = disturbed_boxes(self.ids, self.centres, world)
+        out["boxes_disturbed_at_start"] = out["boxes_disturbed"] if self.at_start is None else self.at_start
+        out["wall_gap"] = float(min(self.wall_gap, hull_static_gap(world)))
+        return out
 
 
 def disturbed_boxes(ids_before: list[int], centres_before: np.ndarray, world: BoxDeliveryWorld) -> dict[str, Any]:

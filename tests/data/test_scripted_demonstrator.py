@@ -79,10 +79,10 @@ def test_nudges_a_box_on_the_way_that_a_push_brings_home():
 def test_goal_on_a_wall_is_reached_and_a_corner_goal_ends_short_without_touching():
     world = _one_box_room((0.0, 0.0, 0.0), (-3.0, -3.0))
     wall = ScriptedDemonstrator().drive(world, np.array([5.0, 0.5]))  # on the wall's face: clipped goals
-    assert wall.reached and not wall.info["collision"]
+    assert wall.reached and not wall.info["collision"] and wall.info["wall_gap"] > 0.1  # bumper to wall
     corner = ScriptedDemonstrator().drive(world, np.array([4.95, -4.95]))  # inside a corner fillet
-    assert not corner.reached and not corner.info["collision"]
-    assert np.hypot(*(world.robot_pose[:2] - (4.95, -4.95))) < 1.5
+    assert not corner.reached and not corner.info["collision"] and corner.info["wall_gap"] > 0.05
+    assert np.hypot(*(world.robot_pose[:2] - (4.95, -4.95))) < 1.8  # it went as far as was safe
 
 
 def test_same_seed_gives_the_same_drives():
