@@ -50,10 +50,16 @@ def _scripted(overhead: bool = False, **settings: Any) -> Demonstrator:
     return ScriptedDemonstrator(overhead=overhead, **settings)
 
 
+def _teleop(overhead: bool = False, **settings: Any) -> Demonstrator:
+    from herd.data.teleop import TeleopDemonstrator  # needs the `teleop` extra (pygame): one error without
+
+    return TeleopDemonstrator(overhead=overhead, **settings)
+
+
 # name -> factory(overhead=bool, **settings): `overhead` says whether the dataset stores the overhead
 # channel (the demonstrator must then record it), `settings` are the demonstrator's own keyword
 # arguments. The name is recorded as the demonstrations' source. Teleoperation registers "teleop" here.
-DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {"scripted": _scripted}
+DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {"scripted": _scripted, "teleop": _teleop}
 
 
 def default_goal_source(world_cfg: Any, checkpoint: str | None, epsilon: float, rng: np.random.Generator) -> GoalSource:
