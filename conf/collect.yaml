@@ -7,7 +7,7 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-demonstrator: scripted  # herd.collect.DEMONSTRATORS: scripted (| teleop)
+demonstrator: scripted  # herd.collect.DEMONSTRATORS: scripted | teleop (a pygame window; the teleop extra)
 settings: {}  # keyword arguments of the demonstrator, recorded in the dataset (e.g. +settings.NAME=VALUE)
 episodes: 1000  # drives attempted
 out: ???  # dataset folder: created if missing, appended to if it holds a dataset
