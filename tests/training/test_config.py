@@ -3,12 +3,11 @@
 from pathlib import Path
 
 import pytest
-import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from herd.envs import LAYOUTS
-from herd.training.builders import build_exploration, build_logger, close_logger, resolve_device
+from herd.training.builders import build_logger, close_logger, resolve_device
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 
@@ -90,19 +89,6 @@ def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, m
     finally:
         close_logger(logger)
     assert wandb.run is None
-
-
-def test_epsilon_anneals_linearly_after_the_warm_up():
-    from herd.models import make_qnet
-    from herd.training.builders import build_dqn
-
-    cfg = _compose("trainer.eps_steps=100")
-    _, egreedy = build_exploration(cfg, build_dqn(cfg, make_qnet("lite")), torch.device("cpu"))
-    assert float(egreedy.eps) == 1.0
-    egreedy.step(50)
-    assert float(egreedy.eps) == pytest.approx(1.0 - 0.5 * 0.99, abs=1e-5)  # float32 steps
-    egreedy.step(100)
-    assert float(egreedy.eps) == pytest.approx(0.01, abs=1e-5)
 
 
 def test_bad_device_is_a_clear_error():

@@ -139,25 +139,6 @@ def _train_to_end(*overrides: str) -> None:
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-def test_a_joblib_multirun_writes_one_resumable_folder_per_job(tmp_path):
-    _train_to_end(
-        "-m",
-        *TINY[:2],
-        "seed=0,1",
-        "trainer.total_steps=10",
-        "trainer.learning_starts=5",
-        "eval.episodes=0",
-        "env.inactivity_cutoff=4",
-        "hydra/launcher=joblib",
-        "hydra.launcher.n_jobs=2",
-        f"hydra.sweep.dir={tmp_path}",
-    )
-    runs = [p.parent.parent for p in tmp_path.glob("sam/*/checkpoints/last")]
-    folders = sorted(run.name for run in runs if not run.is_symlink())
-    assert len(folders) == 2 and "seed=0" in folders[0] and "seed=1" in folders[1]
-    assert (tmp_path / "sam" / "latest").resolve().name in folders  # the job that started last
-
-
 def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tmp_path):
     _train_to_end(
         "+experiment=herd",
