@@ -14,7 +14,8 @@ controller and physics drive it, recording a point every 0.3 m (reference §11).
    core costs 1 + core_weight metres of floor, so the demonstrator goes around a box whenever the
    detour adds less than about core_weight metres per metre of contact avoided, and pushes through it
    otherwise (a box on the goal itself, a gap too narrow). This is "boxes are obstacles when a box-free
-   route exists at modest extra length", made continuous.
+   route exists at modest extra length", made continuous; "modest" is also a hard budget: a route longer
+   than `detour_ratio` times the box-blind one plus `detour_extra` is replanned with lighter penalties.
 2. Nudge only when cheap. A box that the plain shortest path would push, and whose push (along that path's
    direction there) brings it closer to the receptacle or onto a nearby wall, costs `nudge_weight`
    instead of core_weight: the route then pushes it on the way rather than detour, but no route detours
@@ -29,7 +30,7 @@ controller and physics drive it, recording a point every 0.3 m (reference §11).
 4. Safe end. The robot stops within 0.6 m of the goal (the controller's and the teleop's "reached"). A
    goal off the free space (on a wall, in a corner: policies' pixels are clipped to the room) is driven
    into along a straight line, chosen among 36 directions, on which every pose the robot may hold
-   (heading within 15 degrees, 5 cm either side) keeps `wall_margin` from every static obstacle until
+   (heading within 10 degrees, 5 cm either side) keeps `wall_margin` from every static obstacle until
    it is within reach; the robot lines up on that line `approach_lead` m inside the free space first,
    since the controller cuts a sharp corner by up to its 0.6 m arrival radius. A goal with no such line
    (deep in a corner fillet) ends the drive at its nearest free cell and is reported as not reached.
@@ -54,6 +55,7 @@ from herd.data.recording import RECORD_SPACING, Drive
 from herd.world.clearance import ROBOT_HULL, polygon_gap
 from herd.world.config import PX_PER_M
 from herd.world.grid import disk
+from herd.world.planning import path_length
 from herd.world.recorder import MotionRecorder
 from herd.world.world import BoxDeliveryWorld
 
@@ -68,6 +70,8 @@ class DemonstratorSettings:
     box_core: float = 0.9  # m from a box centre within which the robot's bumper touches it
     box_margin: float = 0.5  # m beyond the core over which the box penalty fades out
     core_weight: float = 3.0  # extra cost per metre inside a box's core
+    detour_ratio: float = 1.3  # a route around boxes may be this much longer than the box-blind route ...
+    detour_extra: float = 1.0  # ... plus this many metres; longer ones are replanned with lighter penalties
     margin_weight: float = 0.5  # extra cost per metre at the inner edge of the margin
     nudge_weight: float = 0.3  # core weight of a box worth pushing along the shortest path
     nudge_progress: float = 0.5  # m of receptacle progress per metre pushed that makes a push useful
@@ -277,10 +281,11 @@ class ScriptedDemonstrator:
         return bool(here < cfg.wall_nudge_distance and there < here - 0.2 * push)
 
     def _hull_clear(self, statics: list[np.ndarray], centre: np.ndarray, heading: float) -> bool:
-        """The robot's hull at `centre`, headings within 15 degrees of `heading`, 5 cm either side of the
-        line (the controller's tracking), keeps wall_margin from every static obstacle."""
+        """The robot's hull at `centre`, headings within 10 degrees of `heading` (the controller stops
+        only within 10 degrees of its last segment), 5 cm either side of the line (its tracking), keeps
+        wall_margin from every static obstacle."""
         side = np.array([-math.sin(heading), math.cos(heading)])
-        for h in heading + np.radians((-15.0, -7.5, 0.0, 7.5, 15.0)):
+        for h in heading + np.radians((-10.0, -5.0, 0.0, 5.0, 10.0)):
             hull = ROBOT_HULL @ np.array([[math.cos(h), math.sin(h)], [-math.sin(h), math.cos(h)]])
             for lateral in (-0.05, 0.0, 0.05):
                 placed = hull + centre + lateral * side
@@ -300,7 +305,7 @@ class ScriptedDemonstrator:
         """
         cfg, geom = self.config, world.geom
         statics = [np.asarray(p, dtype=np.float64) for p in world.layout.static_polygons]
-        stop = cfg.reach - 0.1  # where the check ends: the robot stops before this, within reach
+        stop = cfg.reach - 0.05  # where the check ends: the robot stops before this, within reach
         best: tuple[float, np.ndarray, np.ndarray] | None = None
         for angle in np.radians(np.arange(0.0, 360.0, 10.0)):
             u = np.array([math.cos(angle), math.sin(angle)])  # driving direction, into the goal
@@ -342,25 +347,46 @@ class ScriptedDemonstrator:
         return free, nearest
 
     def plan(self, world: BoxDeliveryWorld, goal: np.ndarray) -> tuple[np.ndarray, bool]:
-        """(waypoints (N, 2) from the robot, whether they end within reach of the goal)."""
+        """(waypoints (N, 2) from the robot, whether they end within reach of the goal).
+
+        Heuristic 1's detour budget: the route around boxes may be at most detour_ratio times the
+        box-blind route plus detour_extra; a longer one is replanned with the box penalties halved, then
+        quartered, then off (a teleoperator nudges a box rather than drive a loop round it)."""
         cfg, geom = self.config, world.geom
         start = world.robot_pose[:2].copy()
         goal = np.asarray(goal, dtype=np.float64)
+        free = self.free_space(world)[0]
+        target, end, reaches, approach = goal, goal, True, False
+        if not free[tuple(geom.world_to_pixel(goal))]:  # heuristic 4: a checked straight final approach
+            target, end, reaches = self.final_approach(world, goal, free)
+            approach = reaches
+        penalty = self.cost_map(world, world.planner.shortest_path(start, goal, True)) - 1.0
+        blind, blind_reaches = self._route(world, start, target, end, reaches, approach, np.ones_like(penalty))
+        budget = cfg.detour_ratio * path_length(blind) + cfg.detour_extra
+        for scale in (1.0, 0.5, 0.25):
+            path, path_reaches = self._route(world, start, target, end, reaches, approach, 1.0 + scale * penalty)
+            if path_length(path) <= budget:
+                return path, path_reaches
+        return blind, blind_reaches
+
+    def _route(
+        self,
+        world: BoxDeliveryWorld,
+        start: np.ndarray,
+        target: np.ndarray,
+        end: np.ndarray,
+        reaches: bool,
+        approach: bool,
+        cost: np.ndarray,
+    ) -> tuple[np.ndarray, bool]:
+        """Cheapest grid route start -> target on `cost`, straightened, rounded and resampled (then -> end)."""
+        cfg, geom = self.config, world.geom
         free, nearest = self.free_space(world)
 
         def snap(xy: np.ndarray) -> tuple[int, int]:
             i, j = geom.world_to_pixel(xy)
             return int(nearest[0, i, j]), int(nearest[1, i, j])
 
-        def centre(cell: tuple[int, int]) -> np.ndarray:
-            return geom.pixel_to_world(np.array(cell) + 0.5)
-
-        cost = self.cost_map(world, world.planner.shortest_path(start, goal, True))
-        approach = not free[tuple(geom.world_to_pixel(goal))]
-        target, end, reaches = goal, goal, True
-        if approach:  # heuristic 4: a straight, checked final approach from a free point
-            target, end, reaches = self.final_approach(world, goal, free)
-            approach = reaches
         si, sj = snap(start)
         ti, tj = snap(target)
         g, parent = _cost_dijkstra(free, cost, si, sj, ti * geom.cols + tj)
@@ -368,9 +394,9 @@ class ScriptedDemonstrator:
             g, parent = _cost_dijkstra(free, cost, si, sj, -1)
             reached = np.flatnonzero(np.isfinite(g))
             centres = geom.pixel_to_world(np.stack(np.unravel_index(reached, free.shape), axis=-1) + 0.5)
-            ti, tj = divmod(int(reached[np.argmin(np.hypot(*(centres - goal).T))]), geom.cols)
-            target, approach = centre((ti, tj)), False
-            end, reaches = target, bool(np.hypot(*(target - goal)) < cfg.reach - 0.05)
+            ti, tj = divmod(int(reached[np.argmin(np.hypot(*(centres - end).T))]), geom.cols)
+            target = geom.pixel_to_world(np.array([ti, tj]) + 0.5)
+            end, reaches, approach = target, bool(np.hypot(*(target - end)) < cfg.reach - 0.05), False
         cells = [ti * geom.cols + tj]
         while parent[cells[-1]] >= 0:
             cells.append(int(parent[cells[-1]]))
@@ -385,7 +411,7 @@ class ScriptedDemonstrator:
         corners = pts[keep]
         if approach and np.hypot(*(end - corners[-1])) > 1e-9:
             corners = np.vstack([corners, end])
-        # the final approach into a goal off the free space stays the straight line _safe_end checked
+        # the final approach into a goal off the free space stays the straight line final_approach checked
         curve = self._round_corners(corners, free, cost, exempt, keep_last=approach)
         return self._resample(curve), reaches
 
