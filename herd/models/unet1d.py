@@ -1,0 +1,151 @@
+"""ConditionalUnet1D: the noise-prediction network of the diffusion path policy (reference §10).
+
+A 1-D U-Net over the waypoint axis of a path [B, T, 2]. Every residual block is FiLM-conditioned on one
+global vector, the sinusoidal diffusion-timestep embedding (through an MLP) concatenated with the
+observation (24 state numbers + the 2-number goal). diffusers has no 1-D U-Net with global FiLM
+conditioning (shared/reference/ECOSYSTEM.md (e)), so this one is written here; the noise schedules
+come from diffusers (herd.policies.diffusion_sampler).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+
+class SinusoidalEmbedding(nn.Module):
+    """Transformer-style sin/cos embedding of a (float) diffusion timestep: [B] -> [B, dim]."""
+
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        if dim < 2 or dim % 2:
+            raise ValueError(f"the timestep embedding needs an even size >= 2, got {dim}")
+        half = dim // 2
+        # frequencies 1 .. 1/10000 on a log scale; not a parameter, not saved (rebuilt from dim)
+        freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32) / max(half - 1, 1))
+        self.register_buffer("freqs", freqs, persistent=False)
+
+    def forward(self, t: torch.Tensor) -> torch.Tensor:
+        arg = t.to(self.freqs.dtype)[:, None] * self.freqs[None, :]  # [B, dim/2]
+        return torch.cat((arg.sin(), arg.cos()), dim=-1)  # [B, dim]
+
+
+class ConvBlock1D(nn.Sequential):
+    """Conv1d (same length) -> GroupNorm -> Mish: the unit every residual block is made of."""
+
+    def __init__(self, c_in: int, c_out: int, kernel_size: int, n_groups: int) -> None:
+        super().__init__(
+            nn.Conv1d(c_in, c_out, kernel_size, padding=kernel_size // 2),
+            nn.GroupNorm(n_groups, c_out),
+            nn.Mish(),
+        )
+
+
+class FiLMResBlock1D(nn.Module):
+    """Two conv blocks with FiLM between them and a residual path (1x1 conv when the width changes).
+
+    FiLM: Mish -> Linear(cond_dim, 2 C) gives a per-channel scale and bias, applied to the output of the
+    first conv block, so the timestep and the observation modulate every level of the U-Net.
+    """
+
+    def __init__(self, c_in: int, c_out: int, cond_dim: int, kernel_size: int, n_groups: int) -> None:
+        super().__init__()
+        self.block0 = ConvBlock1D(c_in, c_out, kernel_size, n_groups)
+        self.block1 = ConvBlock1D(c_out, c_out, kernel_size, n_groups)
+        self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * c_out))
+        self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
+        self.c_out = c_out
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        # x [B, C_in, T], cond [B, cond_dim] -> [B, C_out, T]
+        h = self.block0(x)
+        scale, bias = self.film(cond).unsqueeze(-1).chunk(2, dim=1)  # each [B, C_out, 1]
+        h = self.block1(torch.addcmul(bias, scale, h))  # scale * h + bias
+        return h + self.skip(x)
+
+
+class ConditionalUnet1D(nn.Module):
+    """Predicts the noise in a noisy path, given the diffusion timestep and the observation.
+
+    Levels of widths `down_dims`: each has 2 FiLM residual blocks and, except the last, a stride-2
+    downsampling conv (T = 32 -> 16 -> 8 for three levels); 2 residual blocks in the middle; the up path
+    concatenates the matching skip, applies 2 residual blocks and a ConvTranspose1d x2 upsampling; a last
+    conv block and a 1x1 conv map back to `input_dim`. The path length must be divisible by
+    2 ** (len(down_dims) - 1).
+    """
+
+    def __init__(
+        self,
+        input_dim: int = 2,
+        global_cond_dim: int = 26,
+        down_dims: Sequence[int] = (256, 512, 1024),
+        kernel_size: int = 5,
+        n_groups: int = 8,
+        step_embed_dim: int = 256,
+    ) -> None:
+        super().__init__()
+        dims = [int(d) for d in down_dims]
+        if not dims or min(dims) < 1:
+            raise ValueError(f"down_dims must be a non-empty list of positive widths, got {list(down_dims)}")
+        if n_groups < 1 or any(d % n_groups for d in dims):
+            raise ValueError(f"every width of down_dims {dims} must be divisible by n_groups={n_groups}")
+        if kernel_size < 1 or kernel_size % 2 == 0:
+            raise ValueError(f"kernel_size must be odd (same-length convs), got {kernel_size}")
+        self.input_dim, self.global_cond_dim = int(input_dim), int(global_cond_dim)
+        self.down_dims, self.n_levels = tuple(dims), len(dims)
+        e = int(step_embed_dim)
+        self.step_embed = nn.Sequential(
+            SinusoidalEmbedding(e), nn.Linear(e, 4 * e), nn.Mish(), nn.Linear(4 * e, e)
+        )  # [B] -> [B, e]
+        cond_dim = e + self.global_cond_dim
+
+        def res(c_in: int, c_out: int) -> FiLMResBlock1D:
+            return FiLMResBlock1D(c_in, c_out, cond_dim, kernel_size, n_groups)
+
+        self.down = nn.ModuleList()
+        c_prev = self.input_dim
+        for i, c in enumerate(dims):
+            last = i == len(dims) - 1
+            sampler = nn.Identity() if last else nn.Conv1d(c, c, 3, stride=2, padding=1)
+            self.down.append(nn.ModuleList([res(c_prev, c), res(c, c), sampler]))
+            c_prev = c
+        self.mid = nn.ModuleList([res(dims[-1], dims[-1]), res(dims[-1], dims[-1])])
+        self.up = nn.ModuleList()
+        for c_skip, c_out in zip(dims[:0:-1], dims[-2::-1], strict=True):  # (1024, 512), (512, 256)
+            # input: the level below (c_skip channels) concatenated with its skip (c_skip channels)
+            up = nn.ConvTranspose1d(c_out, c_out, 4, stride=2, padding=1)
+            self.up.append(nn.ModuleList([res(2 * c_skip, c_out), res(c_out, c_out), up]))
+        self.head = nn.Sequential(
+            ConvBlock1D(dims[0], dims[0], kernel_size, n_groups), nn.Conv1d(dims[0], input_dim, 1)
+        )
+
+    def forward(
+        self, sample: torch.Tensor, timestep: torch.Tensor | float | int, global_cond: torch.Tensor
+    ) -> torch.Tensor:
+        """sample [B, T, input_dim], timestep [B] or scalar, global_cond [B, global_cond_dim] -> [B, T, input_dim]."""
+        if sample.ndim != 3 or sample.shape[-1] != self.input_dim:
+            raise ValueError(f"sample must be [B, T, {self.input_dim}], got {tuple(sample.shape)}")
+        b, horizon = sample.shape[0], sample.shape[1]
+        if horizon % (2 ** (self.n_levels - 1)):
+            raise ValueError(f"path length {horizon} is not divisible by 2**{self.n_levels - 1} (the U-Net's levels)")
+        if global_cond.shape != (b, self.global_cond_dim):
+            raise ValueError(f"global_cond must be [{b}, {self.global_cond_dim}], got {tuple(global_cond.shape)}")
+        t = torch.as_tensor(timestep, device=sample.device)
+        t = t.expand(b) if t.ndim == 0 else t.reshape(b)  # [B]
+        cond = torch.cat((self.step_embed(t).to(global_cond.dtype), global_cond), dim=-1)  # [B, e + 26]
+
+        x = sample.transpose(1, 2)  # [B, input_dim, T]: channels first for Conv1d
+        skips = []
+        for block_a, block_b, downsample in self.down:
+            x = block_b(block_a(x, cond), cond)
+            skips.append(x)
+            x = downsample(x)
+        for block in self.mid:
+            x = block(x, cond)
+        for block_a, block_b, upsample in self.up:
+            x = torch.cat((x, skips.pop()), dim=1)
+            x = upsample(block_b(block_a(x, cond), cond))
+        return self.head(x).transpose(1, 2)  # [B, T, input_dim]
