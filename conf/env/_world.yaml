@@ -8,6 +8,7 @@ inactivity_cutoff: 100  # steps without a delivery that end the episode
 inactivity_is_terminal: true  # reference: such an episode ends with terminated = truncated = true
 ministep_size: 2.5  # metres per discount step: gamma ** (robot_distance / ministep_size)
 action_pose_decimals: 2  # reference: a spatial action is planned from the pose rounded to 2 decimals; null: exact
+feasibility: true  # diffusion|herd: make given paths feasible (waypoint 0 at the robot, project, prune 0.3 m, repair); false: raw
 physics:
   dt: 0.002  # seconds per pymunk step (reference)
   iterations: 10

@@ -8,6 +8,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
 from herd.envs.specs import (
+    FEASIBILITY_KEYS,
     LOW_LEVEL_MODES,
     MAX_WAYPOINTS,
     REWARD_TERMS,
@@ -20,6 +21,7 @@ from herd.envs.specs import (
 )
 from herd.world import BoxDeliveryWorld, StepResult, WorldConfig
 from herd.world.actions import check_action
+from herd.world.feasibility import FeasiblePath, feasible_path
 
 _FALSE = torch.zeros(1, dtype=torch.bool)
 
@@ -29,8 +31,11 @@ class BoxDeliveryEnv(EnvBase):
 
     Reads `action` (pixel 0..9215) and, unless `low_level='spfa'`, `waypoints` (32, 2) with
     `waypoints_valid` (32,): the valid points, in order, are the path, start first (no valid point:
-    none supplied). Writes `observation`, `state`, `robot_pose`, and the step outputs of specs.STEP_KEYS
-    (zero at reset). For the distance-based discount point TD0 at specs.DISCOUNT_STEPS_KEY.
+    none supplied). With `feasibility` on (WorldConfig, default), such a path is made feasible here, in
+    the world's process, before the world follows it: waypoint 0 becomes the robot's exact position, then
+    herd.world.feasibility projects, prunes and repairs it on the world's c-spaces (counts in
+    specs.FEASIBILITY_KEYS). Writes `observation`, `state`, `robot_pose`, and the step outputs of
+    specs.STEP_KEYS (zero at reset). For the distance-based discount point TD0 at specs.DISCOUNT_STEPS_KEY.
     """
 
     def __init__(
@@ -59,6 +64,7 @@ class BoxDeliveryEnv(EnvBase):
         self.full_done_spec = done_spec()
         self._pending_seed: int | None = None
         self._last_path: np.ndarray | None = None
+        self._feasibility: FeasiblePath | None = None  # what the pipeline did this step (None: it did not run)
         if seed is not None:
             self.set_seed(seed)
 
@@ -76,7 +82,7 @@ class BoxDeliveryEnv(EnvBase):
         out = self._obs_dict(obs)
         for key in STEP_FLOAT_KEYS:
             out[key] = torch.zeros(1, dtype=torch.float32)
-        for key in STEP_COUNT_KEYS:
+        for key in (*STEP_COUNT_KEYS, *FEASIBILITY_KEYS):
             out[key] = torch.zeros(1, dtype=torch.int64)
         out["collision"] = _FALSE.clone()
         out["reward_terms"] = {k: torch.zeros(1, dtype=torch.float32) for k in REWARD_TERMS}
@@ -99,7 +105,11 @@ class BoxDeliveryEnv(EnvBase):
             dtype=torch.float32,
         ).unsqueeze(-1)  # (9, 1): one storage, one row per key
         flags = torch.tensor([[done], [res.terminated], [res.truncated], [res.collision]])
-        counts = torch.tensor([[res.boxes_delivered], [res.boxes_total], [res.teleports]], dtype=torch.int64)
+        fz = self._feasibility
+        changed = (0, 0, 0, 0) if fz is None else (fz.projected, fz.pruned + fz.dropped, fz.repaired, fz.blocked)
+        counts = torch.tensor(
+            [[res.boxes_delivered], [res.boxes_total], [res.teleports], *([n] for n in changed)], dtype=torch.int64
+        )
         out = self._obs_dict(res.obs)
         out.update(
             reward=floats[0],
@@ -114,6 +124,7 @@ class BoxDeliveryEnv(EnvBase):
             boxes_delivered=counts[0],
             boxes_total=counts[1],
             teleports=counts[2],
+            **dict(zip(FEASIBILITY_KEYS, counts[3:], strict=True)),
         )
         return TensorDict(out, batch_size=(), device=self.device)
 
@@ -143,8 +154,13 @@ class BoxDeliveryEnv(EnvBase):
         return out
 
     def _execute(self, action: int, tensordict: TensorDictBase) -> StepResult:
-        """Run the pixel with the configured low level: world shortest path, given path, or HeRD's choice."""
+        """Run the pixel with the configured low level: world shortest path, given path, or HeRD's choice.
+
+        A given path is made feasible first (in this process, on this world's c-spaces) unless the world
+        config's `feasibility` is off; self._feasibility keeps what the pipeline changed.
+        """
         world, mode = self.world, self.low_level
+        self._feasibility = None
         if mode == "spfa":
             return world.step(action=action)
         waypoints = _waypoints(tensordict)
@@ -155,6 +171,10 @@ class BoxDeliveryEnv(EnvBase):
                 f"low_level={mode!r} needs a path this step: set 'waypoints' ({MAX_WAYPOINTS}, 2) and "
                 "'waypoints_valid' with at least 2 valid points"
             )
+        if world.config.feasibility:
+            waypoints[0] = world.robot_pose[:2]  # the policy's start is a float32 (maybe rounded) copy
+            self._feasibility = feasible_path(world, waypoints)
+            waypoints = self._feasibility.path
         return world.step(path=waypoints)
 
     def _shortest_path_pushes(self, action: int) -> bool:

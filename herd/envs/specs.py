@@ -15,7 +15,11 @@ REWARD_TERMS = TERMS  # one list: the world's reward terms, in its order
 # Written by every step; zero at reset so that the observation spec holds at both.
 STEP_FLOAT_KEYS = ("steps_to_next_obs", "robot_distance", "odometry")
 STEP_COUNT_KEYS = ("boxes_delivered", "boxes_total", "teleports")  # teleports: stuck boxes moved out of statics
-STEP_KEYS = (*STEP_FLOAT_KEYS, *STEP_COUNT_KEYS, "collision", "reward_terms")
+# What the feasibility pipeline did to this step's given path (zero when none ran: spfa, the shortest path
+# of herd, env.feasibility=false): waypoints projected, waypoints removed (pruned or unreachable),
+# segments repaired by a shortest path, segments of the executed path still not free in the thin c-space.
+FEASIBILITY_KEYS = ("projected_waypoints", "pruned_waypoints", "repaired_segments", "blocked_segments")
+STEP_KEYS = (*STEP_FLOAT_KEYS, *STEP_COUNT_KEYS, *FEASIBILITY_KEYS, "collision", "reward_terms")
 # Where a value estimator finds a transition's discount exponent (gamma ** steps): the root copy of
 # steps_to_next_obs belongs to the previous transition, so point TD0 at the "next" one.
 DISCOUNT_STEPS_KEY = ("next", "steps_to_next_obs")
@@ -33,7 +37,7 @@ def observation_spec(pixels_shape: tuple[int, int, int] | None = None) -> Compos
         state=Unbounded(shape=(STATE_SIZE,), dtype=torch.float32),
         robot_pose=Unbounded(shape=(3,), dtype=torch.float32),
         **{k: Unbounded(shape=(1,), dtype=torch.float32) for k in STEP_FLOAT_KEYS},
-        **{k: Unbounded(shape=(1,), dtype=torch.int64) for k in STEP_COUNT_KEYS},
+        **{k: Unbounded(shape=(1,), dtype=torch.int64) for k in (*STEP_COUNT_KEYS, *FEASIBILITY_KEYS)},
         collision=_flag(),
         reward_terms=Composite({k: Unbounded(shape=(1,), dtype=torch.float32) for k in REWARD_TERMS}),
     )

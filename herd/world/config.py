@@ -106,9 +106,18 @@ class WorldConfig:
     # The reference's policies read the robot pose rounded to this many decimals (`info`) and plan the
     # spatial action's path from it; None plans from the exact pose.
     action_pose_decimals: int | None = 2
+    # Given paths (env low_level diffusion|herd) go through the feasibility pipeline (herd/world/
+    # feasibility.py, reference §10) before the world follows them: waypoint 0 moved to the robot, blocked
+    # waypoints projected, 0.3 m pruning, blocked segments repaired. False executes them raw (ablations, tests).
+    # world.step(path=...) itself always follows the path it is given.
+    feasibility: bool = True
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.feasibility, bool):
+            raise ValueError(f"feasibility must be true or false, got {self.feasibility!r}")
 
     @classmethod
     def from_dict(cls, data: dict | None = None, **overrides) -> WorldConfig:
