@@ -358,8 +358,9 @@ class ScriptedDemonstrator:
         """Drive the robot to `goal` through the world's controller and physics, recording (reference §11).
 
         Each plan is one `world.step(path=...)`, so deliveries and the episode's counters stay the
-        world's. The record: a point every record_spacing m of robot motion with the state then, and
-        the goal as the last point with the state at the end.
+        world's (the episode must not have ended: reset the world when a step reports it done). The
+        record: a point every record_spacing m of robot motion with the state then, and the goal as the
+        last point with the state at the end.
         """
         cfg = self.config
         goal = np.asarray(goal, dtype=np.float64).reshape(2)
