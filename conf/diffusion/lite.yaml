@@ -3,7 +3,7 @@ name: lite
 kwargs:
   input_dim: 2  # a waypoint (x, y)
   global_cond_dim: 26  # 24 state numbers + the 2-number goal
-  down_dims: [32, 64, 128]  # widths of the levels; T = 32 -> 16 -> 8
+  down_dims: [32, 64]  # widths of the two levels; T = 32 -> 16
   kernel_size: 5
   n_groups: 8  # GroupNorm groups
   step_embed_dim: 32  # sinusoidal timestep embedding -> Linear 32->128 -> Mish -> Linear 128->32

@@ -24,7 +24,7 @@ def make_qnet(name: str, **kw) -> nn.Module:
 # choice is measured in experiments/diffusion_lite_design.md). Keep the two in step.
 UNET_PRESETS: dict[str, dict] = {
     "paper": {"down_dims": (256, 512, 1024), "kernel_size": 5, "n_groups": 8, "step_embed_dim": 256},
-    "lite": {"down_dims": (32, 64, 128), "kernel_size": 5, "n_groups": 8, "step_embed_dim": 32},
+    "lite": {"down_dims": (32, 64), "kernel_size": 5, "n_groups": 8, "step_embed_dim": 32},
 }
 
 

@@ -118,10 +118,24 @@ class DiffusionSampler:
         b, dev, dtype = cond.shape[0], cond.device, cond.dtype
         start, goal = start.to(dev, dtype), goal.to(dev, dtype)
         x = randn((b, self.horizon, 2), generator, dev, dtype)  # [B, T, 2]
+        steps = torch.tensor(self.timesteps, device=dev)  # [S]
+        if hasattr(self.model, "condition") and hasattr(self.model, "denoise"):
+            # ConditionalUnet1D: the FiLM inputs of all S steps in one call (they do not depend on x)
+            film = self.model.condition(steps.repeat_interleave(b), cond.repeat(len(steps), 1))  # [S*B, F, 1]
+            film = film.view(len(steps), b, *film.shape[1:])  # [S, B, F, 1]
+
+            def predict(i: int, x: torch.Tensor) -> torch.Tensor:
+                return self.model.denoise(x, film[i])
+
+        else:  # any other noise model with the (sample, timestep, cond) signature
+
+            def predict(i: int, x: torch.Tensor) -> torch.Tensor:
+                return self.model(x, steps[i].expand(b), cond)
+
         step_kw = {"eta": self.eta} if self.sampler == "ddim" else {}
-        for t in self.timesteps:
+        for i, t in enumerate(self.timesteps):
             self.inpaint(x, start, goal)
-            eps = self.model(x, torch.full((b,), t, device=dev, dtype=torch.long), cond)  # [B, T, 2]
+            eps = predict(i, x)  # [B, T, 2]
             if self.sampler == "ddim" and self.eta > 0:
                 step_kw["variance_noise"] = randn(x.shape, generator, dev, dtype)
             elif self.sampler == "ddpm":

@@ -29,7 +29,7 @@ def _randomise_film(net: ConditionalUnet1D) -> None:
     with torch.no_grad():
         for m in net.modules():
             if hasattr(m, "film"):
-                m.film[1].weight.normal_(0, 0.5)
+                m.film.weight.normal_(0, 0.5)
 
 
 @pytest.mark.parametrize("down_dims", [(8,), (8, 16), (8, 16, 32)])
@@ -76,8 +76,8 @@ def test_paper_preset_matches_reference_widths():
     }
     net = make_unet("paper")
     assert net.step_embed[1].in_features == 256 and net.step_embed[1].out_features == 1024
-    assert net.down[0][0].film[1].in_features == 256 + 26  # FiLM from the 282-dim condition
-    assert net.up[0][0].block0[0].in_channels == 2048  # skip concatenation at the bottom
+    assert net.down[0][0].film.in_features == 256 + 26  # FiLM from the 282-dim condition
+    assert net.up[0][0].block0.conv.in_channels == 2048  # skip concatenation at the bottom
 
 
 def test_make_unet_overrides_and_errors():

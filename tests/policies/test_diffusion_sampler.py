@@ -159,3 +159,14 @@ def test_bench_defaults_and_errors():
     assert rec["inference_steps"] == 100 and rec["train_step_ms"] is None
     with pytest.raises(ValueError, match="iters"):
         bench("lite", iters=0)
+
+
+@pytest.mark.parametrize("kind", ["ddim", "ddpm"])
+def test_precomputed_film_path_equals_plain_forward(net, kind):
+    # the sampler's fast path (FiLM of all steps in one call, then denoise) is the model's forward
+    cond, start, goal = _inputs()
+    s_fast = DiffusionSampler(net, sampler=kind, inference_steps=5)
+    s_plain = DiffusionSampler(lambda x, t, c: net(x, t, c), sampler=kind, inference_steps=5)
+    a = s_fast.sample(cond, start, goal, torch.Generator().manual_seed(3))
+    b = s_plain.sample(cond, start, goal, torch.Generator().manual_seed(3))
+    assert torch.allclose(a, b, atol=1e-5)
