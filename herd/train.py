@@ -4,6 +4,7 @@ The run folder (runs/<name>/<overrides>) is deterministic, so running the same c
 from its last checkpoint; at the end the greedy policy of `last` is evaluated on `eval.layouts`
 (`eval/step_XXXXXXXX/`), and so is `checkpoints/best` (`eval/best_step_XXXXXXXX/`), the best periodic
 evaluation, on the same test seeds: the folders `python -m herd.evaluate` writes for those checkpoints.
+A trainer whose checkpoints need a goal from elsewhere (the diffusion path policy) is not evaluated in the env.
 """
 
 from __future__ import annotations
@@ -51,7 +52,12 @@ def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
     result = trainer.run()
     print(json.dumps(result))
     ev = cfg.eval
-    if result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
+    if result["finished"] and ev.episodes > 0 and not getattr(trainer, "evaluates_in_env", True):
+        print(
+            f"no env evaluation: policy.type={cfg.policy.type} is not an env policy on its own "
+            "(it needs a goal); compose it, e.g. policy.type=q_diffusion policy.checkpoints.qnet=RUN"
+        )
+    elif result["finished"] and ev.episodes > 0:  # this run's eval options, not the checkpoint's
         heading = f"test episodes (eval.seed={ev.seed}), last checkpoint (step {result['frames']})"
         baselines = tuple(ev.get("baselines", []))
         result["eval"] = _final_evaluation(trainer, cfg, run_dir, heading, "eval", baselines, result["frames"])

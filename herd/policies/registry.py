@@ -176,3 +176,42 @@ register_policy(
         "a uniformly random pixel each step (the random-goal baseline)",
     )
 )
+
+
+# --- the diffusion low level (herd.policies.diffusion_path; imported when used: diffusers is slow to load) ---
+def _load_diffusion(state: Any, config: dict, folder: Path) -> nn.Module:
+    """A DiffusionPathPolicy with the EMA weights, normaliser and sampler options its checkpoint saved."""
+    from herd.policies.diffusion_path import DiffusionPathPolicy
+
+    return DiffusionPathPolicy.from_state(state)
+
+
+def _build_diffusion_path(parts: Mapping[str, nn.Module], config: dict, seed: int) -> TensorDictModuleBase:
+    return parts["diffusion"].reset(seed)
+
+
+def _build_q_diffusion(parts: Mapping[str, nn.Module], config: dict, seed: int) -> TensorDictModuleBase:
+    from herd.policies.diffusion_path import make_q_diffusion_policy
+
+    decimals = (config.get("env") or {}).get("action_pose_decimals", 2)  # as the env plans the pixel's goal
+    return make_q_diffusion_policy(make_qvalue_actor(parts["qnet"]), parts["diffusion"].reset(seed), decimals)
+
+
+register_component(Component("diffusion", "diffusion", _load_diffusion))
+register_policy(
+    PolicyType(
+        "diffusion_path",
+        ("diffusion",),
+        _build_diffusion_path,
+        "the diffusion path policy alone: state + goal -> 32 waypoints (a low level; the goal comes from elsewhere)",
+    )
+)
+register_policy(
+    PolicyType(
+        "q_diffusion",
+        ("qnet", "diffusion"),
+        _build_q_diffusion,
+        "greedy spatial Q actor picks the goal, the diffusion policy draws the path to it "
+        "(env.low_level=diffusion: the only-diffusion ablation; herd: the env picks per step)",
+    )
+)

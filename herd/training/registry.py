@@ -2,7 +2,9 @@
 
 A trainer is a class `Trainer(cfg, run_dir)` used as a context manager (its one logger is closed on
 exit) with `run() -> dict` (train or resume; the dict has at least `frames` and `finished`), `frames`,
-`resumed_from` and `logger`, and `PROVIDES`: the policy components its checkpoints hold.
+`resumed_from` and `logger`, and `PROVIDES`: the policy components its checkpoints hold. A trainer whose
+checkpoints do not act in the env on their own (a path policy that needs a goal) sets `evaluates_in_env`
+False, and herd.train skips the final env evaluation.
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from typing import Any
 
 from herd.training.settings import ConfigError
 
-TRAINERS: dict[str, str] = {"dqn": "herd.training.dqn_trainer:DQNTrainer"}
+TRAINERS: dict[str, str] = {
+    "dqn": "herd.training.dqn_trainer:DQNTrainer",
+    "diffusion": "herd.training.diffusion_trainer:DiffusionTrainer",
+}
 
 
 def trainer_class(name: str) -> type:

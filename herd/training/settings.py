@@ -84,6 +84,87 @@ class DQNSettings:
     )
 
 
+# diffusers.optimization.get_scheduler names that need no more than warm-up and total steps
+LR_SCHEDULES = ("cosine", "linear", "constant", "constant_with_warmup", "cosine_with_restarts", "polynomial")
+
+
+@dataclass
+class DiffusionSettings:
+    """Diffusion low-level training (`trainer.*` with trainer.name=diffusion); reference §10 values in
+    conf/trainer/diffusion.yaml. Validation runs every `run.eval_every` steps, checkpoints every
+    `run.checkpoint_every` steps (optimizer steps, not env steps)."""
+
+    name: str
+    dataset: str  # folder written by python -m herd.collect (relative to the working directory)
+    val_fraction: float  # share of demonstrations held out for the validation loss (reference 0.02)
+    max_train_episodes: int | None  # cap on training demonstrations (reference 90; null: all)
+    split_seed: int  # seed of the split and of the cap (reference 42)
+    total_steps: int  # optimizer steps (batches) in all
+    batch_size: int
+    lr: float
+    beta1: float
+    beta2: float
+    adam_eps: float
+    weight_decay: float
+    lr_schedule: str  # a diffusers.optimization.get_scheduler name, stepped per batch
+    warmup_steps: int
+    ema_power: float  # EMA decay 1 - (1 + step) ** -power, capped at ema_max_decay (diffusion_policy's)
+    ema_max_decay: float
+    val_batch_size: int
+    val_noise_draws: int  # fixed noise draws per validation sample (the 2 % split is small: less variance)
+    best_on: str  # ema | model: whose validation loss picks checkpoints/best (the policy samples with EMA)
+
+    CHECKS = (
+        positive("total_steps", "batch_size", "lr", "val_batch_size", "val_noise_draws"),
+        non_negative("warmup_steps", "weight_decay", "ema_power"),
+        lambda s: [f"val_fraction must be in [0, 1), got {s.val_fraction}"] if not 0 <= s.val_fraction < 1 else [],
+        lambda s: [f"beta{i} must be in [0, 1), got {b}" for i, b in ((1, s.beta1), (2, s.beta2)) if not 0 <= b < 1],
+        lambda s: [f"ema_max_decay must be in [0, 1], got {s.ema_max_decay}"] if not 0 <= s.ema_max_decay <= 1 else [],
+        lambda s: [f"best_on must be ema or model, got {s.best_on!r}"] if s.best_on not in ("ema", "model") else [],
+        lambda s: (
+            [f"max_train_episodes must be >= 1 or null, got {s.max_train_episodes}"]
+            if s.max_train_episodes is not None and s.max_train_episodes < 1
+            else []
+        ),
+        lambda s: [f"dataset must name a folder, got {s.dataset!r}"] if not s.dataset.strip() else [],
+        lambda s: (
+            [f"lr_schedule must be one of {', '.join(LR_SCHEDULES)}, got {s.lr_schedule!r}"]
+            if s.lr_schedule not in LR_SCHEDULES
+            else []
+        ),
+    )
+
+
+@dataclass
+class DiffusionModelSettings:
+    """The diffusion network and sampler (`diffusion.*`, conf/diffusion/{lite,paper}.yaml)."""
+
+    name: str  # a herd.models.UNET_PRESETS name; kwargs override its keywords
+    kwargs: dict  # ConditionalUnet1D constructor arguments
+    horizon: int  # waypoints per path
+    sampler: str  # ddim | ddpm
+    inference_steps: int
+    train_steps: int  # DDPM training timesteps
+    timestep_spacing: str  # diffusers' leading | trailing | linspace
+    eta: float  # DDIM noise (0: deterministic given the initial noise)
+
+    CHECKS = (
+        positive("horizon", "inference_steps", "train_steps"),
+        non_negative("eta"),
+        lambda s: [f"sampler must be ddim or ddpm, got {s.sampler!r}"] if s.sampler not in ("ddim", "ddpm") else [],
+        lambda s: (
+            [f"timestep_spacing must be leading, trailing or linspace, got {s.timestep_spacing!r}"]
+            if s.timestep_spacing not in ("leading", "trailing", "linspace")
+            else []
+        ),
+        lambda s: (
+            [f"inference_steps must be <= train_steps ({s.train_steps}), got {s.inference_steps}"]
+            if s.inference_steps > s.train_steps
+            else []
+        ),
+    )
+
+
 @dataclass
 class QNetSettings:
     name: str  # paper | lite
@@ -118,7 +199,7 @@ class LoggerSettings:
     mode: str = "offline"  # wandb only
 
 
-TRAINER_SCHEMAS: dict[str, type] = {"dqn": DQNSettings}
+TRAINER_SCHEMAS: dict[str, type] = {"dqn": DQNSettings, "diffusion": DiffusionSettings}
 SECTIONS: dict[str, type] = {
     "run": RunSettings,
     "qnet": QNetSettings,
@@ -126,6 +207,9 @@ SECTIONS: dict[str, type] = {
     "eval": EvalSettings,
     "logger": LoggerSettings,
 }
+# Checked when present: only some runs have them (the diffusion experiment adds `diffusion`; the DQN runs
+# leave it out, so their recorded configs, and the resume check against them, stay as they were).
+OPTIONAL_SECTIONS: dict[str, type] = {"diffusion": DiffusionModelSettings}
 TOP_LEVEL = {"name": str, "seed": int, "device": str}
 
 
@@ -140,6 +224,9 @@ def check_config(cfg: Any) -> None:
             problems.append(f"{key}: expected {kind.__name__}, got {data[key]!r}")
     for section, schema in SECTIONS.items():
         problems += check_section(schema, data.get(section), section)
+    for section, schema in OPTIONAL_SECTIONS.items():
+        if data.get(section) is not None:
+            problems += check_section(schema, data[section], section)
     trainer = data.get("trainer")
     name = trainer.get("name") if isinstance(trainer, dict) else None
     if name not in TRAINER_SCHEMAS:

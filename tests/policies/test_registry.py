@@ -85,7 +85,10 @@ def test_a_missing_component_names_the_option_that_gives_it(tmp_path, pair_type)
 
 def test_unknown_policy_type_and_component_are_one_clear_error(tmp_path):
     folder = _save(tmp_path, {"qnet": make_qnet("lite").state_dict()}, {"type": "diffusionz", "checkpoints": {}})
-    with pytest.raises(CheckpointError, match="unknown policy type 'diffusionz'; registered: random, spatial_q"):
+    with pytest.raises(
+        CheckpointError,
+        match="unknown policy type 'diffusionz'; registered: diffusion_path, q_diffusion, random, spatial_q",
+    ):
         load_policy(folder)
     good = _save(tmp_path / "g", {"qnet": make_qnet("lite").state_dict()})
     with pytest.raises(ValueError, match=r"has no component\(s\) \['diffusion'\]"):

@@ -34,7 +34,7 @@ def test_the_shipped_configs_pass(experiment):
         (["trainer.batch_size=2.5"], r"trainer\.batch_size: expected int, got 2\.5"),
         (["run.num_envs=0"], r"run\.num_envs must be positive, got 0"),
         (["trainer.learning_starts=-1"], r"trainer\.learning_starts must be >= 0"),
-        (["trainer.name=ppo"], r"trainer\.name: unknown trainer 'ppo'; registered: dqn"),
+        (["trainer.name=ppo"], r"trainer\.name: unknown trainer 'ppo'; registered: diffusion, dqn"),
         (["+eval.episode=3"], r"eval\.episode: unknown key \(did you mean eval\.episodes\?\)"),
     ],
 )

@@ -1,0 +1,25 @@
+# @package _global_
+# The diffusion low level alone, trained on demonstrations (python -m herd.collect out=data/demos):
+#   python -m herd.train +experiment=diffusion       # trainer.dataset=data/demos; diffusion=paper on a GPU
+# Its checkpoints are a path policy (policy.type=diffusion_path: state + goal -> waypoints), not an env
+# policy, so there is no final env evaluation. To play the "only diffusion" ablation, compose it with a
+# trained Q-network: policy.type=q_diffusion policy.checkpoints.qnet=<SAM/HeRD run> eval.episodes=20
+# (in Python: load_policy(<this run>, components={"qnet": <SAM run>}, policy_type="q_diffusion")).
+defaults:
+  - /diffusion: lite  # the network and sampler (lite | paper); not in the root defaults, so DQN configs stay as they were
+  - override /trainer: diffusion
+  - override /env: large_empty
+
+name: diffusion
+env:
+  low_level: diffusion  # what q_diffusion evaluations of these checkpoints run with
+policy:
+  type: diffusion_path
+run:
+  threads: 1  # CPU: 5x faster than torch's 2 threads on the shared 2-core CPU (README); more on a many-core CPU
+  checkpoint_every: 500  # optimizer steps
+  log_every: 50
+  eval_every: 250  # validation loss every 250 steps; the best goes to checkpoints/best
+eval:
+  layouts: [large_empty]
+  episodes: 0  # diffusion_path needs a goal from elsewhere: no env evaluation
