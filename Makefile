@@ -28,9 +28,10 @@ $(DEVSTAMP): $(STAMP)
 	touch $@
 
 # The main job: a short lite SAM run on small_empty, evaluated against random goals on shared seeds,
-# with a table and one video per policy (about 10 minutes on a 2-core CPU). Run it again to resume.
+# with a table and one video per policy. Run it again to resume. One torch thread: the result then does
+# not depend on the machine's core count, and shared cores do not stall it (experiments/determinism).
 RUN_ARGS ?= +experiment=sam env=small_empty name=quickstart trainer.total_steps=15000 \
-	eval.baselines=[random] eval.videos=1
+	eval.baselines=[random] eval.videos=1 run.threads=1
 
 run: $(STAMP)
 	$(BIN)/python -m herd.train $(RUN_ARGS)
