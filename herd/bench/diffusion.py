@@ -6,7 +6,9 @@
 initial noise included. `train_step_ms` is one training step at `--train-batch-size` (default 256, the
 reference's): timestep and noise draws, add_noise, forward, MSE on the noise, backward, AdamW step
 (lr 1e-4, betas 0.95/0.999, weight decay 1e-6, the reference's). Both are medians over `--iters` after
-`--warmup` untimed calls (with an even count, the upper median).
+`--warmup` untimed calls (with an even count, the upper median). `*_cpu_ms` are medians of the process's
+CPU time per call: with 1 thread on a shared machine, an estimate of the wall time on an idle core (time
+spent descheduled is not counted); with more threads it adds up every thread's time, spinning included.
 """
 
 from __future__ import annotations
@@ -36,17 +38,19 @@ def _median(xs: list[float]) -> float:
     return xs[len(xs) // 2]
 
 
-def _time(fn: Callable[[], object], iters: int, warmup: int, device: torch.device) -> list[float]:
+def _time(fn: Callable[[], object], iters: int, warmup: int, device: torch.device) -> tuple[list[float], list[float]]:
+    """Wall and process-CPU seconds of each of `iters` calls after `warmup` untimed ones."""
     for _ in range(warmup):
         fn()
-    out = []
+    wall, cpu = [], []
     for _ in range(iters):
         _sync(device)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
         _sync(device)
-        out.append(time.perf_counter() - t)
-    return out
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return wall, cpu
 
 
 def count_params(net: nn.Module) -> int:
@@ -86,9 +90,10 @@ def bench(
     start, goal = cond[:, :2].clone(), cond[:, -2:].clone()  # [B, 2]
 
     net.eval()
-    sample_s = _time(lambda: ds.sample(cond, start, goal, g), iters, warmup, dev)
+    sample_s, sample_cpu = _time(lambda: ds.sample(cond, start, goal, g), iters, warmup, dev)
 
     train_s: list[float] = []
+    train_cpu: list[float] = []
     if train_iters:
         net.train()
         opt = torch.optim.AdamW(net.parameters(), lr=1e-4, betas=(0.95, 0.999), weight_decay=1e-6)
@@ -105,7 +110,7 @@ def bench(
             loss.backward()
             opt.step()
 
-        train_s = _time(train_step, train_iters, warmup, dev)
+        train_s, train_cpu = _time(train_step, train_iters, warmup, dev)
     return {
         "preset": preset,
         "net_kw": net_kw or {},
@@ -115,9 +120,11 @@ def bench(
         "inference_steps": steps,
         "sample_ms": 1e3 * _median(sample_s),
         "sample_ms_min": 1e3 * min(sample_s),
+        "sample_cpu_ms": 1e3 * _median(sample_cpu),
         "train_batch_size": train_batch_size,
         "train_step_ms": 1e3 * _median(train_s) if train_s else None,
         "train_step_ms_min": 1e3 * min(train_s) if train_s else None,
+        "train_step_cpu_ms": 1e3 * _median(train_cpu) if train_cpu else None,
         "iters": iters,
         "train_iters": train_iters,
         "threads": torch.get_num_threads(),

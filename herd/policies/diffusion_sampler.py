@@ -81,6 +81,8 @@ class DiffusionSampler:
             raise ValueError(f"unknown timestep_spacing {timestep_spacing!r}; valid: {list(SPACINGS)}")
         if not 1 <= inference_steps <= train_steps:
             raise ValueError(f"inference_steps must be in [1, train_steps={train_steps}], got {inference_steps}")
+        if eta < 0:
+            raise ValueError(f"eta (the DDIM noise scale) must be >= 0, got {eta}")
         if horizon < 2:
             raise ValueError(f"a path needs at least 2 waypoints (start and goal), got horizon={horizon}")
         self.model = model

@@ -107,7 +107,13 @@ def test_scheduler_options(net):
     assert ddim.scheduler.config.clip_sample  # DDIM inherits the training config
     x0, n = torch.zeros(2, 32, 2), torch.ones(2, 32, 2)
     assert tr.add_noise(x0, n, torch.tensor([0, 99])).shape == (2, 32, 2)
-    for bad in ({"sampler": "euler"}, {"inference_steps": 0}, {"inference_steps": 101}, {"timestep_spacing": "x"}):
+    for bad in (
+        {"sampler": "euler"},
+        {"inference_steps": 0},
+        {"inference_steps": 101},
+        {"timestep_spacing": "x"},
+        {"eta": -1.0},
+    ):
         with pytest.raises(ValueError):
             DiffusionSampler(net, **bad)
 
