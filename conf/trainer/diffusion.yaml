@@ -6,7 +6,7 @@ dataset: data/demos  # a folder written by python -m herd.collect
 val_fraction: 0.02  # demonstrations held out for the validation loss (reference val_ratio; at least one)
 max_train_episodes: null  # cap on training demonstrations (reference 90; null: all)
 split_seed: 42  # the split's and the cap's seed (reference)
-total_steps: 2500  # optimizer steps (about 54 epochs of 14,000 samples); lite: about 16 minutes on a 2-core CPU (README)
+total_steps: 4000  # optimizer steps (the reference: 5000 epochs, about 265k steps at 13,500 samples)
 batch_size: 256
 lr: 1.0e-4  # AdamW
 beta1: 0.95

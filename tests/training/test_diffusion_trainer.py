@@ -85,7 +85,7 @@ def _state(run_dir: Path) -> dict:
     return load_checkpoint(resolve_checkpoint(run_dir))[0]
 
 
-def test_a_run_trains_validates_keeps_the_best_and_logs(uninterrupted, logged_scalar):
+def test_a_run_trains_validates_keeps_the_best_and_logs(uninterrupted, logged_scalar, compose):
     run_dir, result = uninterrupted
     assert result["finished"] and result["frames"] == STEPS and result["dataset_val_demonstrations"] >= 1
     root = run_dir / "checkpoints"
@@ -99,7 +99,8 @@ def test_a_run_trains_validates_keeps_the_best_and_logs(uninterrupted, logged_sc
     state = _state(run_dir)
     assert state["counters"]["steps"] == STEPS and state["ema"]["updates"] == STEPS
     lr = logged_scalar(run_dir, "train/lr")
-    assert lr[0][1] == pytest.approx(0.5e-4) and lr[-1][1] == pytest.approx(0.0, abs=1e-12)  # warm-up, cosine
+    peak = compose().trainer.lr  # half of it after the first of 2 warm-up steps, 0 at the end of the cosine
+    assert lr[0][1] == pytest.approx(peak / 2) and lr[-1][1] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_a_stopped_run_resumes_to_the_same_weights_as_an_uninterrupted_one(resumed, uninterrupted):
@@ -121,7 +122,7 @@ def test_a_finished_run_started_again_trains_nothing(compose, uninterrupted):
 
 def test_another_config_on_the_same_folder_is_refused(compose, uninterrupted):
     with pytest.raises(CheckpointError, match="trainer.lr"):
-        _train(compose("trainer.lr=0.001"), uninterrupted[0])
+        _train(compose("trainer.lr=0.0002"), uninterrupted[0])
 
 
 def test_the_checkpoint_round_trips_with_its_normaliser(uninterrupted, dataset):
