@@ -97,9 +97,8 @@ def _world_field(key: str) -> bool:
 _MISSING = object()
 
 
-def checkpoint_label(config: dict) -> str:
+def checkpoint_label(name: str) -> str:
     """The policy's name in tables: `dqn` for a Q-network alone (as before the registry), else its type."""
-    name = policy_type_of(config)
     return "dqn" if name == "spatial_q" else name
 
 
@@ -169,12 +168,13 @@ def prepare(
     overwrite: bool = False,
     overrides: dict[str, Any] | None = None,
     components: dict[str, str | Path] | None = None,
+    policy_type: str | None = None,
 ) -> Evaluation:
     """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError.
 
     `overrides` replaces dotted keys of the stored config (`{"env.controller.stop_rule": "main"}`); the
     default output folder then names them. `components` gives parts of the checkpoint's policy type
-    trained elsewhere (`{"diffusion": folder}`).
+    trained elsewhere (`{"diffusion": folder}`); `policy_type` replaces the checkpoint's `policy.type`.
     """
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
@@ -185,10 +185,17 @@ def prepare(
     default_folder = out_dir is None
     if checkpoint is not None:
         folder = resolve_checkpoint(checkpoint)
-        loaded = load_policy(folder, components)
-        policies[checkpoint_label(loaded.config)] = loaded.module
+        loaded = load_policy(folder, components, policy_type)
+        if not POLICY_TYPES[loaded.type].acts_in_env:
+            raise ValueError(
+                f"{folder} holds a {loaded.type} policy, which does not act in the env on its own; evaluate a "
+                "type built from it, e.g. --policy-type q_diffusion --component qnet=RUN"
+            )
+        policies[checkpoint_label(loaded.type)] = loaded.module
         config = loaded.config
         out_dir = out_dir or default_out_dir(folder)
+        if policy_type is not None and policy_type != policy_type_of(config) and default_folder:
+            out_dir = out_dir.with_name(f"{out_dir.name}+policy.type={policy_type}")  # not the stored type's results
     if config is None:
         raise ValueError("evaluate needs a checkpoint or a config")
     if overrides:
@@ -231,10 +238,22 @@ def evaluate(
     progress: bool = True,
     overrides: dict[str, Any] | None = None,
     components: dict[str, str | Path] | None = None,
+    policy_type: str | None = None,
 ) -> dict[str, Any]:
     """Run the checkpoint's greedy policy and the named baselines; returns the summary."""
     plan = prepare(
-        checkpoint, layouts, episodes, seed, baselines, out_dir, videos, config, overwrite, overrides, components
+        checkpoint,
+        layouts,
+        episodes,
+        seed,
+        baselines,
+        out_dir,
+        videos,
+        config,
+        overwrite,
+        overrides,
+        components,
+        policy_type,
     )
     return plan.run(progress)
 
@@ -265,6 +284,11 @@ def main(argv: list[str] | None = None) -> None:
         metavar="NAME=FOLDER",
         help="a part of the checkpoint's policy trained elsewhere, e.g. diffusion=runs/diffusion/... (repeatable)",
     )
+    parser.add_argument(
+        "--policy-type",
+        choices=sorted(POLICY_TYPES),
+        help="build this registered policy type instead of the checkpoint's policy.type (e.g. q_diffusion)",
+    )
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
@@ -284,6 +308,7 @@ def main(argv: list[str] | None = None) -> None:
             overwrite=args.overwrite,
             overrides=overrides,
             components=components,
+            policy_type=args.policy_type,
         )
     except (CheckpointError, ValueError, FileExistsError) as err:
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")

@@ -48,6 +48,7 @@ class PolicyType:
     components: tuple[str, ...]
     build: Callable[[Mapping[str, nn.Module], dict, int], TensorDictModuleBase]  # (parts, config, seed)
     description: str
+    acts_in_env: bool = True  # False: a part of a policy (a path policy needs a goal), not evaluated alone
 
 
 @dataclass
@@ -204,6 +205,7 @@ register_policy(
         ("diffusion",),
         _build_diffusion_path,
         "the diffusion path policy alone: state + goal -> 32 waypoints (a low level; the goal comes from elsewhere)",
+        acts_in_env=False,
     )
 )
 register_policy(

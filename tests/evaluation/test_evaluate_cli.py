@@ -154,3 +154,24 @@ def test_a_bad_set_is_one_line_before_any_episode(run, no_episodes, capsys, item
     assert exit_info.value.code == 1
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+def test_a_policy_that_does_not_act_alone_is_refused_before_any_episode(run, no_episodes, capsys, monkeypatch):
+    from herd.policies import registry
+
+    spec = registry.PolicyType("part", ("qnet",), registry.POLICY_TYPES["spatial_q"].build, "test", acts_in_env=False)
+    monkeypatch.setitem(registry.POLICY_TYPES, "part", spec)
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(run), "--policy-type", "part"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 1 and len(err.strip().splitlines()) == 1
+    assert "holds a part policy, which does not act in the env on its own" in err
+
+
+def test_another_policy_type_is_evaluated_into_its_own_folder(run, capsys):
+    main([str(run), "--policy-type", "spatial_q"])  # the stored type: the usual folder
+    main([str(run), "--policy-type", "random"])
+    names = sorted(p.name for p in (run / "eval").iterdir())
+    assert names == ["step_00000020", "step_00000020+policy.type=random"]
+    summary = json.loads((run / "eval" / names[1] / "summary.json").read_text())
+    assert list(summary) == ["random"]
