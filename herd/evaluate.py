@@ -215,14 +215,16 @@ def prepare(
         raise ValueError(f"videos must be >= 0, got {videos}")
     out_dir = Path(out_dir or "outputs/eval")
     held = held_results(out_dir)
-    if held and not overwrite:
+    interrupted = bool(held) and not {"episodes.csv", "summary.json"} & set(held)  # killed mid-way: GIFs only
+    if held and not overwrite and not interrupted:
         raise FileExistsError(
             f"{out_dir} already holds results ({', '.join(held)}); replace them with --overwrite "
             "(herd.train: eval.overwrite=true) or write elsewhere with --out"
         )
     for name in baselines:
         policies[name] = make_policy(name, seed=seed)
-    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite)
+    # the GIFs an interrupted evaluation left are not results: they are replaced with the rest
+    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite or interrupted)
 
 
 def evaluate(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 from typing import Any
 
@@ -106,6 +107,13 @@ def build_logger(cfg: Any, run_dir: Path):
     if backend == "wandb":  # TorchRL 0.14.1's get_logger passes only `wandb_kwargs` on to wandb.init
         wandb_kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
         kwargs["wandb_kwargs"] = {**wandb_kwargs, "dir": str(run_dir)}
+    if backend == "csv":
+        # Built here, not by get_logger: TorchRL 0.14.1's get_logger fixes the CSV videos to mp4, which needs
+        # torchcodec (not a dependency); without it logged videos are stored as uint8 tensors (.pt).
+        from torchrl.record.loggers import CSVLogger
+
+        video_format = "mp4" if importlib.util.find_spec("torchcodec") is not None else "pt"
+        return CSVLogger(str(cfg.name), log_dir=str(run_dir / "logs"), video_format=video_format)
     return get_logger(backend, logger_name=str(run_dir / "logs"), experiment_name=str(cfg.name), **kwargs)
 
 

@@ -175,3 +175,14 @@ def test_another_policy_type_is_evaluated_into_its_own_folder(run, capsys):
     assert names == ["step_00000020", "step_00000020+policy.type=random"]
     summary = json.loads((run / "eval" / names[1] / "summary.json").read_text())
     assert list(summary) == ["random"]
+
+
+def test_an_evaluation_killed_before_its_results_is_run_again(run, capsys):
+    partial = run / "eval" / "step_00000020" / "videos"
+    partial.mkdir(parents=True)
+    (partial / "dqn_small_empty_ep00.gif").write_bytes(b"half a gif")  # what a kill mid-episode leaves
+    main([str(run), "--videos", "0"])
+    assert (run / "eval" / "step_00000020" / "summary.json").is_file() and not partial.exists()
+    with pytest.raises(SystemExit):  # a complete result is still never replaced silently
+        main([str(run)])
+    assert "already holds results" in capsys.readouterr().err
