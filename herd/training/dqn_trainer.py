@@ -56,12 +56,12 @@ _log = logging.getLogger(__name__)
 
 
 def check_low_level(cfg: Any) -> None:
-    """Only `spfa` can be trained for now: the other low levels execute waypoints that no policy makes yet."""
+    """Only `spfa` can be trained for now: the DQN trainer does not yet run a path policy in its loop."""
     low_level = cfg.env.get("low_level", "spfa")
     if low_level != "spfa":
         raise ConfigError(
             f"env.low_level={low_level}: the diffusion and herd low levels are not available yet for training "
-            "(no low-level policy exists to produce their waypoints); use env.low_level=spfa"
+            "(the DQN trainer does not yet run the diffusion path policy in its loop); use env.low_level=spfa"
         )
 
 
