@@ -58,6 +58,7 @@ def held_out_demos(policy: DiffusionPathPolicy, dataset: DemoDataset, seed: int 
     demo, goal = t["waypoints"].double().numpy(), t["goal"].double().numpy()
     ratio = path_length(paths) / np.maximum(path_length(demo), 1e-9)
     length = path_length(demo)
+    line = demo[:, :1] + np.linspace(0.0, 1.0, demo.shape[1])[None, :, None] * (goal - demo[:, 0])[:, None]
     full = t["start"].numpy() == 0
 
     def stats(m: np.ndarray) -> dict[str, float]:
@@ -66,6 +67,8 @@ def held_out_demos(policy: DiffusionPathPolicy, dataset: DemoDataset, seed: int 
             "length_ratio_median": float(np.median(ratio[m])),
             "length_ratio_mean": float(ratio[m].mean()),
             "waypoint_distance_mean": float(np.linalg.norm(paths[m] - demo[m], axis=-1).mean()),
+            # the same for a straight line start -> goal at 32 equal steps: the trivial baseline
+            "straight_line_waypoint_distance_mean": float(np.linalg.norm(line[m] - demo[m], axis=-1).mean()),
         }
 
     return {
@@ -179,6 +182,16 @@ def summarise_rooms(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "collisions": int(col["collision"].sum()),
         "collisions_any": int(col["collision_any"].sum()),
         "collisions_shortest": int(col["base_collision"].sum()),
+        # where they happen: goals the shortest path also collides at, paths left blocked by the pipeline
+        # (an end, usually the goal, inside the c-space band next to a wall), and by goal kind
+        "collisions_where_shortest_collides": int(np.sum(col["collision"] & col["base_collision"])),
+        "collisions_on_blocked_paths": int(np.sum(col["collision"] & (col["blocked"] > 0))),
+        "collisions_on_unblocked_paths": int(np.sum(col["collision"] & (col["blocked"] == 0))),
+        "collisions_any_on_unblocked_paths": int(np.sum(col["collision_any"] & (col["blocked"] == 0))),
+        "collisions_by_goal_kind": {
+            str(k): [int(np.sum(col["collision"] & (col["goal_kind"] == k))), int(np.sum(col["goal_kind"] == k))]
+            for k in sorted(set(col["goal_kind"]))
+        },
         "paths_projected": int(np.sum(col["projected"] > 0)),
         "paths_repaired": int(np.sum(col["repaired"] > 0)),
         "paths_blocked_after_feasibility": int(np.sum(col["blocked"] > 0)),
@@ -223,12 +236,15 @@ def markdown(result: dict[str, Any]) -> str:
         f"{d['end_goal_error_max']:.2e} m, max |start - demo start| {d['start_error_max']:.2e} m",
         "",
     ]
-    lines += ["| samples | n | length / demo (median) | (mean) | mean waypoint distance (m) |", "|---|---|---|---|---|"]
+    lines += [
+        "| samples | n | length / demo (median) | (mean) | mean waypoint distance (m) | (straight line) |",
+        "|---|---|---|---|---|---|",
+    ]
     for name in ("samples_demo_at_least_0.3m", "samples_demo_at_least_1m", "whole_demonstrations"):
         x = d[name]
         lines.append(
             f"| {name} | {x['samples']} | {x['length_ratio_median']:.3f} | {x['length_ratio_mean']:.3f} | "
-            f"{x['waypoint_distance_mean']:.3f} |"
+            f"{x['waypoint_distance_mean']:.3f} | {x['straight_line_waypoint_distance_mean']:.3f} |"
         )
     lines += ["", f"## Held-out rooms ({s['goals']} goals in {s['rooms']} rooms)", ""]
     lines += ["| metric | diffusion + feasibility | shortest path |", "|---|---|---|"]
@@ -249,6 +265,10 @@ def markdown(result: dict[str, Any]) -> str:
         f"many / more: {s['goals_disturbing_fewer_equal_more']}",
         f"- collision_any (main body in a static at any physics step): {s['collisions_any']}; paths projected "
         f"{s['paths_projected']}, repaired {s['paths_repaired']}, still blocked {s['paths_blocked_after_feasibility']}",
+        f"- collisions where the shortest path also collides: {s['collisions_where_shortest_collides']}; on paths "
+        f"the pipeline left blocked: {s['collisions_on_blocked_paths']}, on unblocked paths: "
+        f"{s['collisions_on_unblocked_paths']} (collision_any: {s['collisions_any_on_unblocked_paths']}); "
+        f"[collisions, goals] by goal kind: {s['collisions_by_goal_kind']}",
     ]
     return "\n".join(lines) + "\n"
 
