@@ -30,9 +30,10 @@ from omegaconf import OmegaConf
 from torch import nn
 from tqdm import tqdm
 
-from herd.training.builders import build_logger, close_logger, resolve_device, set_threads
+from herd.training.builders import resolve_device, set_threads
 from herd.training.checkpoint import Checkpointer, load_checkpoint, rng_state, set_rng_state
 from herd.training.registry import check_policy_config
+from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config
 
 _log = logging.getLogger(__name__)
@@ -78,7 +79,7 @@ def _dataset_error(path: str) -> str | None:
     return None
 
 
-class DiffusionTrainer:
+class DiffusionTrainer(RunLogger):
     """`DiffusionTrainer(cfg, run_dir).run()`: train the diffusion path model, checkpoint, resume."""
 
     PROVIDES = ("diffusion",)  # the policy component its checkpoints hold (herd.policies.registry)
@@ -159,8 +160,6 @@ class DiffusionTrainer:
         self.steps = 0
         self.best: dict[str, Any] | None = None
         self.resumed_from: Path | None = None
-        self._logger: Any | None = None
-        self._logger_built = self._logger_closed = False
         self._epoch: tuple[int, torch.Tensor] | None = None
         self.normalizer = train.normalizer
         self._restore()  # a resumed run keeps its checkpoint's normaliser: the model's input space never moves
@@ -168,25 +167,6 @@ class DiffusionTrainer:
         self.train_data = self._normalised(train)
         self.val_data = self._normalised(val) if len(val) else None
         self.val_noise = self._fixed_val_noise() if self.val_data is not None else None
-
-    # --- logging ------------------------------------------------------------------------------
-    @property
-    def logger(self) -> Any | None:
-        """The run's one TorchRL logger (None for logger=none), built on first use; close() finishes it."""
-        if not self._logger_built:
-            self._logger, self._logger_built = build_logger(self.cfg, self.run_dir), True
-        return self._logger
-
-    def close(self) -> None:
-        if self._logger_built and not self._logger_closed:
-            self._logger_closed = True
-            close_logger(self._logger)
-
-    def __enter__(self) -> DiffusionTrainer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     @property
     def frames(self) -> int:

@@ -34,9 +34,7 @@ from herd.training.builders import (
     build_dqn,
     build_env,
     build_exploration,
-    build_logger,
     build_qnet,
-    close_logger,
     resolve_device,
     set_threads,
 )
@@ -50,6 +48,7 @@ from herd.training.checkpoint import (
 )
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
 from herd.training.registry import check_policy_config
+from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config
 
 _log = logging.getLogger(__name__)
@@ -96,7 +95,7 @@ class EpisodeRecords:
         return finished
 
 
-class DQNTrainer:
+class DQNTrainer(RunLogger):
     """`DQNTrainer(cfg, run_dir).run()`: train, checkpoint, resume, and return the final counters."""
 
     PROVIDES = ("qnet",)  # the policy components its checkpoints hold (herd.policies.registry)
@@ -132,30 +131,8 @@ class DQNTrainer:
         self._env = None
         self._episode_rng: dict | None = None  # world RNG at the start of the episode to replay on resume
         self._rng_to_restore: dict | None = None
-        self._logger: Any | None = None
-        self._logger_built = self._logger_closed = False
         self._buffer_dump: Path | None = None  # the checkpoint's replay buffer, not loaded yet
         self._restore()
-
-    # --- logging ------------------------------------------------------------------------------
-    @property
-    def logger(self) -> Any | None:
-        """The run's one TorchRL logger (None for logger=none), built on first use; close() finishes it."""
-        if not self._logger_built:
-            self._logger, self._logger_built = build_logger(self.cfg, self.run_dir), True
-        return self._logger
-
-    def close(self) -> None:
-        """Close the logger (wandb run, TensorBoard writer, CSV files) once; logging after it is an error."""
-        if self._logger_built and not self._logger_closed:
-            self._logger_closed = True
-            close_logger(self._logger)
-
-    def __enter__(self) -> DQNTrainer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     # --- checkpoints --------------------------------------------------------------------------
     def state(self) -> dict[str, Any]:

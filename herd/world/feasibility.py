@@ -16,14 +16,11 @@ inside the world's process, e.g. a ParallelEnv worker.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from herd.world.planning import Planner
-
-if TYPE_CHECKING:
-    from herd.world.world import BoxDeliveryWorld
+from herd.world.world import BoxDeliveryWorld, check_path
 
 PRUNE_DISTANCE = 0.3  # m: the demonstrations' point spacing (reference demonstration.step_size)
 
@@ -53,18 +50,6 @@ def as_planner(planner_or_world: Planner | BoxDeliveryWorld) -> Planner:
     return planner
 
 
-def check_waypoints(waypoints: np.ndarray) -> np.ndarray:
-    """A float64 (N, 2) copy with N >= 2 finite points, or one ValueError naming what is wrong."""
-    arr = np.array(waypoints, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"waypoints must have shape (N, 2), got {arr.shape}")
-    if len(arr) < 2:
-        raise ValueError(f"waypoints need at least 2 points (start and goal), got {len(arr)}")
-    if not np.isfinite(arr).all():
-        raise ValueError("waypoints contain NaN or infinite coordinates")
-    return arr
-
-
 def segment_is_free(planner: Planner, a: np.ndarray, b: np.ndarray) -> bool:
     """Reference test: the Bresenham line between the pixels of world points a and b is in `free_thin`."""
     ij = planner.geom.world_to_pixel(np.stack([a, b]))
@@ -79,7 +64,7 @@ def project_waypoints(planner_or_world: Planner | BoxDeliveryWorld, waypoints: n
     the reference takes its corner, 5 cm away). The first and the last point are never moved.
     """
     planner = as_planner(planner_or_world)
-    out = check_waypoints(waypoints)
+    out = check_path(waypoints)
     moved = 0
     for t in range(1, len(out) - 1):
         if not segment_is_free(planner, out[t - 1], out[t]):
@@ -94,7 +79,7 @@ def prune_waypoints(waypoints: np.ndarray, min_dist: float = PRUNE_DISTANCE) -> 
     Keeps the first and the last point, and an interior point only if it is at least `min_dist` from the
     last kept point and from the last point, so the controller is not sent to waypoints it already touches.
     """
-    pts = check_waypoints(waypoints)
+    pts = check_path(waypoints)
     if not min_dist >= 0:
         raise ValueError(f"min_dist must be a non-negative distance in metres, got {min_dist}")
     goal = pts[-1]
@@ -119,7 +104,7 @@ def repair_segments(planner_or_world: Planner | BoxDeliveryWorld, waypoints: np.
     an unreachable last point keeps its straight segment, as the world's own shortest path does.
     """
     planner = as_planner(planner_or_world)
-    pts = check_waypoints(waypoints)
+    pts = check_path(waypoints)
     cols = planner.geom.cols
     out = [pts[0]]
     repaired = dropped = 0
@@ -160,7 +145,7 @@ def _bridge_ends(planner: Planner, route: np.ndarray, source_ij, target_ij) -> n
 def blocked_segments(planner_or_world: Planner | BoxDeliveryWorld, path: np.ndarray) -> int:
     """How many segments of `path` are not free in the thin c-space (the pipeline's leftover risk)."""
     planner = as_planner(planner_or_world)
-    pts = check_waypoints(path)
+    pts = check_path(path)
     return sum(not segment_is_free(planner, pts[k], pts[k + 1]) for k in range(len(pts) - 1))
 
 

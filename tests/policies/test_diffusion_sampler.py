@@ -18,13 +18,8 @@ ROOT = Path(__file__).resolve().parents[2]
 TINY = {"down_dims": (8, 16), "kernel_size": 3, "n_groups": 4, "step_embed_dim": 8}
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    # 2 OpenMP threads on the shared 2-core machine stall each op under load (seconds per sample); 1 is fast
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+# 2 OpenMP threads on the shared 2-core machine stall each op under load (seconds per sample); 1 is fast
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 @pytest.fixture(scope="module")

@@ -38,18 +38,6 @@ def _logged_scalar(run_dir: Path, name: str) -> list[tuple[int, float]]:
     return [(int(step), float(value)) for step, value in (line.split(",") for line in path.read_text().split())]
 
 
-@pytest.fixture(scope="module")
-def one_torch_thread():
-    """Torch on one thread for a module, then as before: these small convolutions run fastest so,
-    and two threads per process on shared cores slow them by an order of magnitude."""
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 @pytest.fixture(scope="session")
 def tiny_config():
     """compose(*overrides): the TINY_RUN config with more overrides."""

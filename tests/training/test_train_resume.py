@@ -248,7 +248,7 @@ def _compose(*overrides: str):
 
 def _spy_loggers(mp: pytest.MonkeyPatch) -> list:
     """Every logger built from now on, wherever build_logger is called from."""
-    from herd.training import builders, dqn_trainer
+    from herd.training import builders, run_logger
 
     built, real = [], builders.build_logger
 
@@ -257,7 +257,7 @@ def _spy_loggers(mp: pytest.MonkeyPatch) -> list:
         return built[-1]
 
     mp.setattr(builders, "build_logger", spy)
-    mp.setattr(dqn_trainer, "build_logger", spy)
+    mp.setattr(run_logger, "build_logger", spy)
     return built
 
 
