@@ -27,14 +27,14 @@ $(DEVSTAMP): $(STAMP)
 	$(BIN)/python -c "import pytest"
 	touch $@
 
-# The main job: a short lite SAM run on small_empty, evaluated against random goals on shared seeds,
-# with a table and one video per policy. Run it again to resume. One torch thread: the result then does
-# not depend on the machine's core count, and shared cores do not stall it (experiments/determinism).
-RUN_ARGS ?= +experiment=sam env=small_empty name=quickstart trainer.total_steps=15000 \
-	eval.baselines=[random] eval.videos=1 run.threads=1
+# The main job end to end (herd/quickstart.py): SAM high level, scripted demonstrations, the diffusion
+# low level, HeRD fine-tuned with it in the loop, both evaluated on shared seeds, a table and a GIF each.
+# lite networks, short schedules, small_empty; run it again to resume or skip what is done. One torch
+# thread: the result then does not depend on the core count (experiments/determinism).
+RUN_ARGS ?=
 
 run: $(STAMP)
-	$(BIN)/python -m herd.train $(RUN_ARGS)
+	$(BIN)/python -m herd.quickstart $(RUN_ARGS)
 
 demo: $(STAMP)
 	$(BIN)/python -m herd.demo

@@ -34,8 +34,14 @@ hydra:
         exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.threads,
           eval.layouts, eval.episodes, eval.seed, eval.videos, eval.log_videos, eval.baselines, eval.overwrite]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
+  # A multirun job lands in the very folder of the single command with the same overrides
+  # (sweep.dir/sweep.subdir = run.dir), so a sweep resumes single runs and vice versa. Hydra resolves
+  # both keys per job (${name} is that job's experiment); the sweep itself writes runs/multirun.yaml
+  # (the last sweep's config) and, with a submitit launcher, its job logs under runs/.submitit/.
+  # The folder name is the task overrides outside exclude_keys, canonical and sorted (herd/training/run_folder.py):
+  # as typed, Hydra would spell a sweep job's overrides differently from the single command's.
   run:
-    dir: runs/${name}/${hydra:job.override_dirname}
+    dir: runs/${name}/${herd_run_name:${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}
   sweep:
-    dir: runs/multirun
-    subdir: ${name}/${hydra:job.override_dirname}
+    dir: runs
+    subdir: ${name}/${herd_run_name:${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}

@@ -34,12 +34,18 @@ RESULTS = ("episodes.csv", "summary.json", "table.md", "videos")  # what write_r
 PROG = "python -m herd.evaluate"
 
 
-def default_out_dir(folder: Path) -> Path:
-    """`<run>/eval/<step folder name>`, and `<run>/eval/best_step_XXXXXXXX` for `best` (its step)."""
+PROTOCOL_SEED = 1  # reference §12: the evaluation stream seed whose results take the plain folder name
+
+
+def default_out_dir(folder: Path, seed: int | None = None) -> Path:
+    """`<run>/eval/<step folder name>`, and `<run>/eval/best_step_XXXXXXXX` for `best` (its step); another
+    evaluation seed than the protocol's gets its own folder (`...+eval.seed=S`), so the two never collide."""
     name = folder.name.removeprefix(".old_")  # a step folder latest() found set aside by a killed save
     if name == "best":
         with contextlib.suppress(OSError, ValueError, KeyError):  # no readable score: plain `best`
             name = f"best_step_{int(json.loads((folder / 'score.json').read_text())['step']):08d}"
+    if seed is not None and int(seed) != PROTOCOL_SEED:
+        name = f"{name}+eval.seed={int(seed)}"
     return folder.parent.parent / "eval" / name
 
 
@@ -210,6 +216,8 @@ def prepare(
     if episodes is None:  # the run's eval.episodes (0 there only means that training skipped it), else 20
         episodes = int(ev.get("episodes", 0)) or 20
     seed = int(ev.get("seed", 1)) if seed is None else seed
+    if checkpoint is not None and default_folder and seed != PROTOCOL_SEED:
+        out_dir = out_dir.with_name(f"{out_dir.name}+eval.seed={seed}")  # as default_out_dir(folder, seed)
     videos = int(ev.get("videos", 0)) if videos is None else videos
     if videos < 0:
         raise ValueError(f"videos must be >= 0, got {videos}")

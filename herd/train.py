@@ -18,6 +18,9 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from herd.training.run_folder import register as register_run_folder_resolver
+
+register_run_folder_resolver()  # before Hydra resolves hydra.run.dir (also in launcher workers, which import this)
 os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
 os.environ.setdefault("WANDB_SILENT", "true")
 
@@ -83,7 +86,7 @@ def _final_evaluation(
 
     ev = cfg.eval
     folder = resolve_checkpoint(checkpoint)
-    out_dir, overwrite = default_out_dir(folder), bool(ev.get("overwrite", False))
+    out_dir, overwrite = default_out_dir(folder, int(ev.seed)), bool(ev.get("overwrite", False))
     if not overwrite and held_results(out_dir) and (out_dir / "summary.json").is_file():
         print(f"{heading}, kept from {out_dir} (not evaluated again; eval.overwrite=true replaces it):")
         summary = json.loads((out_dir / "summary.json").read_text())

@@ -1,15 +1,20 @@
 # @package _global_
-# HeRD's high level: one policy trained on random large_columns / large_divider rooms with the max-box
-# progress reward and the step-distance penalty, evaluated on the paper's four environments.
-# The diffusion low level joins when that issue lands (env.low_level=herd); use qnet=paper on a GPU.
+# HeRD (paper §III): _herd_base.yaml's high level with the diffusion low level in the loop (each step: the
+# shortest path where it pushes a box, else a diffusion path). Needs a trained diffusion low level
+# (README "HeRD end to end"):
+#   python -m herd.collect out=data/demos && python -m herd.train +experiment=diffusion
+#   python -m herd.train +experiment=herd            # qnet=paper diffusion=paper device=cuda on a GPU
+# or give one: policy.checkpoints.diffusion=FOLDER.
 defaults:
-  - override /env: large_mixed
-  - override /reward: herd
+  - _herd_base
+  - _self_
 
 name: herd
 env:
-  low_level: spfa
+  low_level: herd
   controller:
     stop_rule: main  # the paper-era code left its stricter wall stop off whenever the diffusion low level ran
-eval:
-  layouts: [small_empty, small_columns, large_columns, large_divider]
+policy:
+  type: herd
+  checkpoints:
+    diffusion: runs/diffusion/+experiment=diffusion/checkpoints/best  # what `+experiment=diffusion` writes

@@ -36,6 +36,12 @@ class BoxDeliveryEnv(EnvBase):
     herd.world.feasibility projects, prunes and repairs it on the world's c-spaces (counts in
     specs.FEASIBILITY_KEYS). Writes `observation`, `state`, `robot_pose`, and the step outputs of
     specs.STEP_KEYS (zero at reset). For the distance-based discount point TD0 at specs.DISCOUNT_STEPS_KEY.
+
+    `shortest_path_pushes(action)` answers HeRD's routing question before the step (reference §9): does
+    the shortest path of this pixel pass through a box? With `low_level='herd'` the step takes that path
+    when it does and the given one otherwise; the answer is kept, so the step does not plan it twice.
+    `batch_row` is this env's row in a batched env (make_parallel_env sets it per worker), so a query
+    dispatched to every worker (`pushes_in_batch`) is answered by each for its own row.
     """
 
     def __init__(
@@ -46,12 +52,15 @@ class BoxDeliveryEnv(EnvBase):
         low_level: str = "spfa",
         from_pixels: bool = False,
         device: torch.device | str = "cpu",
+        batch_row: int = 0,
     ) -> None:
         if low_level not in LOW_LEVEL_MODES:
             raise ValueError(f"low_level must be one of {LOW_LEVEL_MODES}, got {low_level!r}")
         super().__init__(device=device, batch_size=torch.Size([]))
         self.world = BoxDeliveryWorld(config)
         self.low_level = low_level
+        self.batch_row = int(batch_row)
+        self._route: tuple[int, bool] | None = None  # (action, pushes) asked since the last step or reset
         self.from_pixels = bool(from_pixels)
         pixels_shape = None
         if self.from_pixels:  # the frame size depends on the room; measure it on a scratch world
@@ -79,6 +88,7 @@ class BoxDeliveryEnv(EnvBase):
         seed, self._pending_seed = self._pending_seed, None
         obs = self.world.reset(seed)
         self._last_path = None
+        self._route = None
         out = self._obs_dict(obs)
         for key in STEP_FLOAT_KEYS:
             out[key] = torch.zeros(1, dtype=torch.float32)
@@ -91,7 +101,7 @@ class BoxDeliveryEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self._execute(_action(tensordict.get("action", None)), tensordict)
-        self._last_path = res.path
+        self._last_path, self._route = res.path, None
         done = res.terminated or res.truncated
         terms = res.reward_terms
         floats = torch.tensor(
@@ -127,6 +137,23 @@ class BoxDeliveryEnv(EnvBase):
             **dict(zip(FEASIBILITY_KEYS, counts[3:], strict=True)),
         )
         return TensorDict(out, batch_size=(), device=self.device)
+
+    # --- HeRD routing ---------------------------------------------------------------------------
+    def shortest_path_pushes(self, action: int) -> bool:
+        """Reference §9: whether the shortest path of `action`, as the step would execute it (with the
+        last-segment fix), comes within half a box size of a box. Asked before the step."""
+        if self.world.layout is None:
+            raise RuntimeError("call reset() before shortest_path_pushes()")
+        action = check_action(int(action))
+        if self._route is None or self._route[0] != action:
+            self._route = (action, self.world.path_pushes_box(self.world.action_path(action)))
+        return self._route[1]
+
+    def pushes_in_batch(self, actions: list[int]) -> tuple[int, bool]:
+        """(batch_row, shortest_path_pushes(actions[batch_row])): one query sent to every worker alike."""
+        if not 0 <= self.batch_row < len(actions):
+            raise IndexError(f"batch_row {self.batch_row} is outside the {len(actions)} actions given")
+        return self.batch_row, self.shortest_path_pushes(actions[self.batch_row])
 
     # --- exact training resume ------------------------------------------------------------------
     def episode_rng_state(self) -> tuple:
@@ -164,7 +191,7 @@ class BoxDeliveryEnv(EnvBase):
         if mode == "spfa":
             return world.step(action=action)
         waypoints = _waypoints(tensordict)
-        if mode == "herd" and self._shortest_path_pushes(action):
+        if mode == "herd" and self.shortest_path_pushes(action):
             return world.step(action=action)
         if waypoints is None:
             raise ValueError(
@@ -176,10 +203,6 @@ class BoxDeliveryEnv(EnvBase):
             self._feasibility = feasible_path(world, waypoints)
             waypoints = self._feasibility.path
         return world.step(path=waypoints)
-
-    def _shortest_path_pushes(self, action: int) -> bool:
-        """Reference §9: the box-in-path test on the SPFA path, as executed (with the last-segment fix)."""
-        return self.world.path_pushes_box(self.world.action_path(action))
 
 
 def _action(action: torch.Tensor | None) -> int:

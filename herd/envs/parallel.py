@@ -39,6 +39,7 @@ def make_parallel_env(
     """`num_workers` BoxDeliveryEnvs as make_env(cfg, **env_kwargs) builds them, each in its own process.
 
     With `seed`, worker i gets the i-th seed of TorchRL's seed chain (set_seed), as in SerialEnv.
+    Worker i is built with `batch_row=i`, so a routing query dispatched to all workers is answered per row.
     """
     if not isinstance(num_workers, int) or num_workers < 1:
         raise ValueError(f"num_workers must be a positive integer, got {num_workers!r}")
@@ -48,7 +49,8 @@ def make_parallel_env(
     os.close(fd)
     factory = functools.partial(_ReportingEnv, error_file, world_cfg, **options)
     kwargs = {} if mp_start_method is None else {"mp_start_method": mp_start_method}
-    env = ReportingParallelEnv(num_workers, factory, error_file=error_file, **kwargs)
+    rows = [{"batch_row": i} for i in range(num_workers)]
+    env = ReportingParallelEnv(num_workers, factory, error_file=error_file, create_env_kwargs=rows, **kwargs)
     if seed is not None:
         env.set_seed(seed)
     return env

@@ -53,6 +53,34 @@ def plot_learning_curve(run_dir: str | Path, out: str | Path, title: str | None 
     return out
 
 
+def plot_mean_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], out: Path, ylabel: str) -> Path:
+    """One line per label: the mean of its [seeds, steps] values on its step grid, a min-max band around it.
+
+    Written atomically (a temporary file, then os.replace), so a kill never leaves half a PNG.
+    """
+    import os
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for label, (grid, values) in curves.items():
+        (line,) = ax.plot(grid, values.mean(0), lw=1.4, label=label)
+        ax.fill_between(grid, values.min(0), values.max(0), color=line.get_color(), alpha=0.2, lw=0)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    tmp = out.with_name(f".{out.name}.tmp")
+    fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    os.replace(tmp, out)
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run_dir", type=Path)

@@ -21,6 +21,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.record import VideoRecorder
 
 from herd.envs import make_env
+from herd.policies.binding import bind_env, required_low_level
 from herd.world.render import VideoWriter
 
 Policy = Callable[[TensorDictBase], TensorDictBase]
@@ -57,13 +58,16 @@ def run_episodes(
     """
     if episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
-    env = make_env(env_cfg, layout=layout)
+    low_level = required_low_level(policy)  # e.g. the greedy heuristic gives paths: low_level=diffusion
+    env = make_env(env_cfg, layout=layout, **({"low_level": low_level} if low_level else {}))
+    bind_env(policy, env)  # policies that act through the world (HeRD's router, the greedy heuristic)
     env.set_seed(seed)
     env.reset()  # the reference evaluates resets 2..N+1 of the seeded stream
     rows = []
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for episode in range(episodes):
             td = env.reset()
+            td["is_init"] = torch.ones(1, dtype=torch.bool)  # a new episode: path policies reseed their noise
             layout_id = layout_digest(env.world.layout)
             frames = _Frames(video_dir, video_logger, f"{policy_name}_{layout}_ep{episode:02d}", episode < videos)
             frames.append(env)

@@ -106,6 +106,7 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         self.seed = int(seed)
         self._generators: list[torch.Generator] = []
         self._episodes: list[int] = []
+        self.network: dict[str, Any] | None = None  # name and kwargs, when rebuilt from a checkpoint
 
     @classmethod
     def from_state(cls, state: Mapping[str, Any], seed: int = 0, **overrides: Any) -> DiffusionPathPolicy:
@@ -119,7 +120,9 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         missing = [k for k in ("state", "goal", "waypoints") if k not in norm.fields]
         if missing:
             raise ValueError(f"the saved normaliser lacks {missing}")
-        return cls(model.eval(), norm.eval(), **{**dict(state.get("sampler") or {}), **overrides}, seed=seed)
+        policy = cls(model.eval(), norm.eval(), **{**dict(state.get("sampler") or {}), **overrides}, seed=seed)
+        policy.network = {"name": str(net["name"]), "kwargs": dict(net["kwargs"])}
+        return policy
 
     def reset(self, seed: int | None = None) -> DiffusionPathPolicy:
         """Restart every row's noise stream (from `seed` if given): the next call is episode 0 of each row."""
@@ -128,8 +131,57 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         self._generators, self._episodes = [], []
         return self
 
-    def _row_generators(self, n: int, starts: torch.Tensor | None) -> list[torch.Generator]:
-        """One CPU generator per row (noise identical on any device), reseeded when its row starts an episode."""
+    def use_sampler(self, options: Mapping[str, Any] | None) -> DiffusionPathPolicy:
+        """Sample with a run's `diffusion` options (sampler, inference_steps, timestep_spacing, eta) instead of
+        the checkpoint's; the network (name and kwargs) and the training schedule must be the checkpoint's."""
+        if not options:
+            return self
+        opts, s = dict(options), self.sampler
+        if self.network is not None and "name" in opts:
+            want = (str(opts["name"]), _plain(opts.get("kwargs") or {}))
+            have = (self.network["name"], _plain(self.network["kwargs"]))
+            if want != have:
+                raise ValueError(
+                    f"diffusion={want[0]} (kwargs {want[1]}), but the diffusion checkpoint holds the "
+                    f"{have[0]} network (kwargs {have[1]}); train one with python -m herd.train +experiment=diffusion "
+                    f"diffusion={want[0]} and give it as policy.checkpoints.diffusion=FOLDER"
+                )
+        steps = int(opts.get("train_steps", s.train_steps))
+        horizon = int(opts.get("horizon", s.horizon))
+        if steps != s.train_steps or horizon != s.horizon:
+            raise ValueError(
+                f"diffusion.train_steps={steps} / horizon={horizon}: the checkpoint was trained with "
+                f"{s.train_steps} / {s.horizon}"
+            )
+        self.sampler = DiffusionSampler(
+            self.model,
+            str(opts.get("sampler", s.sampler)),
+            int(opts.get("inference_steps", s.inference_steps)),
+            s.train_steps,
+            str(opts.get("timestep_spacing", s.timestep_spacing)),
+            float(opts.get("eta", s.eta)),
+            s.horizon,
+        )
+        return self
+
+    def noise_state(self) -> dict[str, Any]:
+        """What a trainer checkpoints to resume the rows' noise streams: the seed and each row's episode."""
+        return {"seed": self.seed, "episodes": list(self._episodes)}
+
+    def load_noise_state(self, state: Mapping[str, Any]) -> None:
+        """Resume from noise_state(): each row continues at its episode (reseeded at its next start)."""
+        self.seed, episodes = int(state["seed"]), [int(e) for e in state["episodes"]]
+        self._episodes = episodes
+        self._generators = [
+            torch.Generator().manual_seed(episode_seed(self.seed, r, max(e, 0))) for r, e in enumerate(episodes)
+        ]
+
+    def row_generators(self, n: int, starts: torch.Tensor | None) -> list[torch.Generator]:
+        """One CPU generator per row (noise identical on any device), reseeded when its row starts an episode.
+
+        Call it once per env step for every row (also rows that do not sample this step, as the
+        hierarchical policy does), so each row's episode count follows its env.
+        """
         while len(self._generators) < n:
             row = len(self._generators)
             self._generators.append(torch.Generator().manual_seed(episode_seed(self.seed, row, 0)))
@@ -143,6 +195,17 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         return self._generators[:n]
 
     @torch.no_grad()
+    def paths(
+        self, state: torch.Tensor, goal: torch.Tensor, pose: torch.Tensor, generators: list[torch.Generator]
+    ) -> torch.Tensor:
+        """World-frame paths [n, 32, 2] for raw state [n, 24], goal [n, 2] and robot pose [n, 3], one
+        generator per row; on the model's device."""
+        device = next(self.model.parameters()).device
+        start = self._start(pose.reshape(-1, 3)).to(device)
+        state, goal = state.to(device, torch.float32), goal.to(device, torch.float32)
+        return sample_waypoints(self.sampler, self.normalizer, state, goal, start, generators)
+
+    @torch.no_grad()
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         for key in self.in_keys:
             if tensordict.get(key, None) is None:
@@ -150,12 +213,10 @@ class DiffusionPathPolicy(TensorDictModuleBase):
                 raise KeyError(f"DiffusionPathPolicy needs {key!r} in the tensordict" + (hint if key == "goal" else ""))
         batch = tensordict.batch_size
         n = batch.numel()
-        device = next(self.model.parameters()).device
-        state = tensordict.get("state").reshape(n, -1).to(device, torch.float32)
-        goal = tensordict.get("goal").reshape(n, 2).to(device, torch.float32)
-        start = self._start(tensordict.get("robot_pose").reshape(n, 3)).to(device)
-        generators = self._row_generators(n, _episode_starts(tensordict, n))
-        path = sample_waypoints(self.sampler, self.normalizer, state, goal, start, generators)  # [n, T, 2]
+        state = tensordict.get("state").reshape(n, -1)
+        goal = tensordict.get("goal").reshape(n, 2)
+        generators = self.row_generators(n, episode_starts(tensordict, n))
+        path = self.paths(state, goal, tensordict.get("robot_pose").reshape(n, 3), generators)  # [n, T, 2]
         out_device = tensordict.device or tensordict.get("state").device
         tensordict.set("waypoints", path.to(out_device).reshape(*batch, self.sampler.horizon, 2))
         valid = torch.ones(*batch, self.sampler.horizon, dtype=torch.bool, device=out_device)
@@ -169,7 +230,7 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         return torch.round(xy.to(torch.float64), decimals=int(self.pose_decimals)).to(torch.float32)
 
 
-def _episode_starts(tensordict: TensorDictBase, n: int) -> torch.Tensor | None:
+def episode_starts(tensordict: TensorDictBase, n: int) -> torch.Tensor | None:
     """[n] bool: rows at the first step of an episode, from `is_init` or `step_count`; None if neither is there."""
     is_init, step_count = tensordict.get("is_init", None), tensordict.get("step_count", None)
     if is_init is not None:
@@ -220,13 +281,22 @@ class ActionGoal(TensorDictModuleBase):
         batch = tensordict.batch_size
         n = batch.numel()
         action = tensordict.get("action").reshape(n)
-        pose = tensordict.get("robot_pose").reshape(n, 3).to(torch.float64)
-        if self.pose_decimals is not None:  # the heading stays exact: see the class docstring
-            pose[:, :2] = torch.round(pose[:, :2], decimals=int(self.pose_decimals))
-        half = tensordict.get("state").reshape(n, -1)[:, RECEPTACLE_OUTER_CORNER]
-        goal = action_goals(action.cpu(), pose.cpu(), half.cpu()).to(torch.float32)
+        pose, state = tensordict.get("robot_pose").reshape(n, 3), tensordict.get("state").reshape(n, -1)
+        goal = pixel_goals(action, pose, state, self.pose_decimals)
         tensordict.set("goal", goal.reshape(*batch, 2).to(tensordict.get("robot_pose").device))
         return tensordict
+
+
+def pixel_goals(
+    action: torch.Tensor, pose: torch.Tensor, state: torch.Tensor, pose_decimals: int | None = 2
+) -> torch.Tensor:
+    """float32 world goals [n, 2] of pixels [n] from poses [n, 3] and states [n, 24] (the room size is read
+    off the receptacle corner); x and y of the pose rounded to `pose_decimals` as the env plans (ActionGoal)."""
+    pose = pose.to(torch.float64).clone()
+    if pose_decimals is not None:  # the heading stays exact: see ActionGoal
+        pose[:, :2] = torch.round(pose[:, :2], decimals=int(pose_decimals))
+    half = state[:, RECEPTACLE_OUTER_CORNER]
+    return action_goals(action.cpu(), pose.cpu(), half.cpu()).to(torch.float32)
 
 
 def make_q_diffusion_policy(

@@ -87,7 +87,7 @@ class DiffusionSampler:
             raise ValueError(f"a path needs at least 2 waypoints (start and goal), got horizon={horizon}")
         self.model = model
         self.sampler, self.inference_steps, self.train_steps = sampler, int(inference_steps), int(train_steps)
-        self.eta, self.horizon = float(eta), int(horizon)
+        self.eta, self.horizon, self.timestep_spacing = float(eta), int(horizon), str(timestep_spacing)
         self.training_scheduler = make_training_scheduler(train_steps)
         cls = DDIMScheduler if sampler == "ddim" else DDPMScheduler
         self.scheduler = cls.from_config(self.training_scheduler.config, timestep_spacing=timestep_spacing)

@@ -2,7 +2,7 @@
 
 A checkpoint's `config.json` records `policy.type` (what the run's checkpoints act as) and `trainer.name`
 (what wrote them). A policy type names the trained components it is built from (`spatial_q`: a Q-network;
-HeRD later: a Q-network and a diffusion model); each component is read from the checkpoint that holds it,
+`herd`: a Q-network and a diffusion model); each component is read from the checkpoint that holds it,
 so a policy can be composed from more than one checkpoint:
 
     policy = load_policy("runs/herd/...", components={"diffusion": "runs/diffusion/..."})
@@ -137,6 +137,15 @@ def load_policy(
     return LoadedPolicy(name, spec.build(parts, config, seed).eval(), config, sources)
 
 
+def load_component(name: str, checkpoint: str | Path) -> nn.Module:
+    """One trained component (e.g. `diffusion`) from the checkpoint folder that holds it, in eval mode."""
+    if name not in COMPONENTS:
+        raise ValueError(f"unknown component {name!r}; registered: {', '.join(sorted(COMPONENTS))}")
+    folder = resolve_checkpoint(checkpoint)
+    state, config = load_checkpoint(folder)
+    return _load_component(COMPONENTS[name], folder, state, config, name)
+
+
 def _load_component(component: Component, folder: Path, state: dict, config: dict, policy: str) -> nn.Module:
     if component.state_key not in state:
         raise CheckpointError(
@@ -171,12 +180,27 @@ register_policy(
 )
 register_policy(
     PolicyType(
+        "greedy",
+        (),
+        lambda parts, config, seed: _greedy(),
+        "the greedy heuristic baseline (reference §12, later code): the scripted pusher lines up behind the box "
+        "nearest the receptacle and pushes it there; plans on the env's world, with low_level=diffusion",
+    )
+)
+register_policy(
+    PolicyType(
         "random",
         (),
         lambda parts, config, seed: RandomGoalPolicy(seed),
         "a uniformly random pixel each step (the random-goal baseline)",
     )
 )
+
+
+def _greedy() -> TensorDictModuleBase:
+    from herd.policies.scripted_pusher import ScriptedPusherPolicy  # bound to its env by run_episodes
+
+    return ScriptedPusherPolicy()
 
 
 # --- the diffusion low level (herd.policies.diffusion_path; imported when used: diffusers is slow to load) ---
@@ -195,7 +219,16 @@ def _build_q_diffusion(parts: Mapping[str, nn.Module], config: dict, seed: int) 
     from herd.policies.diffusion_path import make_q_diffusion_policy
 
     decimals = (config.get("env") or {}).get("action_pose_decimals", 2)  # as the env plans the pixel's goal
-    return make_q_diffusion_policy(make_qvalue_actor(parts["qnet"]), parts["diffusion"].reset(seed), decimals)
+    path_policy = parts["diffusion"].use_sampler(config.get("diffusion")).reset(seed)  # the run's sampler options
+    return make_q_diffusion_policy(make_qvalue_actor(parts["qnet"]), path_policy, decimals)
+
+
+def _build_herd(parts: Mapping[str, nn.Module], config: dict, seed: int) -> TensorDictModuleBase:
+    from herd.policies.hierarchical import make_herd_policy
+
+    decimals = (config.get("env") or {}).get("action_pose_decimals", 2)
+    path_policy = parts["diffusion"].use_sampler(config.get("diffusion")).reset(seed)  # the run's sampler options
+    return make_herd_policy(make_qvalue_actor(parts["qnet"]), path_policy, None, decimals)
 
 
 register_component(Component("diffusion", "diffusion", _load_diffusion))
@@ -214,6 +247,15 @@ register_policy(
         ("qnet", "diffusion"),
         _build_q_diffusion,
         "greedy spatial Q actor picks the goal, the diffusion policy draws the path to it "
-        "(env.low_level=diffusion: the only-diffusion ablation; herd: the env picks per step)",
+        "(env.low_level=diffusion: the only-diffusion ablation)",
+    )
+)
+register_policy(
+    PolicyType(
+        "herd",
+        ("qnet", "diffusion"),
+        _build_herd,
+        "HeRD: greedy spatial Q actor; the shortest path where it pushes a box, else a diffusion path sampled "
+        "for those envs only (env.low_level=herd; bound to its env by herd.policies.hierarchical.bind_env)",
     )
 )

@@ -15,6 +15,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 
 from herd.envs.specs import MAX_WAYPOINTS
+from herd.policies.binding import unwrap_env
 from herd.world.actions import goal_to_action
 from herd.world.world import BoxDeliveryWorld
 
@@ -49,17 +50,24 @@ class ScriptedPusherPolicy(TensorDictModuleBase):
     """Writes `waypoints` / `waypoints_valid` (the pusher's path) and `action` (the pixel it ends at).
 
     It plans on the env's own world, so it runs in the process that holds that world: a BoxDeliveryEnv,
-    possibly inside TransformedEnvs, not a ParallelEnv (whose worlds live in worker processes).
+    possibly inside TransformedEnvs, not a ParallelEnv (whose worlds live in worker processes). Give the
+    env now or bind it later (herd.policies.binding.bind_env; herd.evaluate does, as the `greedy` baseline).
     """
 
     in_keys = ["robot_pose"]
     out_keys = ["action", "waypoints", "waypoints_valid"]
+    binds_to_env = True
+    env_low_level = "diffusion"  # it gives paths
 
-    def __init__(self, env: EnvBase) -> None:
+    def __init__(self, env: EnvBase | None = None) -> None:
         super().__init__()
-        base = env
-        while hasattr(base, "base_env"):  # TransformedEnv chains
-            base = base.base_env
+        self.world: BoxDeliveryWorld | None = None
+        self.pusher = ScriptedPusher()
+        if env is not None:
+            self.bind(env)
+
+    def bind(self, env: EnvBase) -> ScriptedPusherPolicy:
+        base = unwrap_env(env)
         world = getattr(base, "world", None)
         if not isinstance(world, BoxDeliveryWorld):
             raise ValueError(
@@ -69,11 +77,13 @@ class ScriptedPusherPolicy(TensorDictModuleBase):
         if getattr(base, "low_level", None) == "spfa":
             raise ValueError("ScriptedPusherPolicy gives paths: build the env with low_level='diffusion'")
         self.world = world
-        self.pusher = ScriptedPusher()
+        return self
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         if tensordict.batch_dims:
             raise ValueError(f"ScriptedPusherPolicy acts on one env (batch_size ()), got {tensordict.batch_size}")
+        if self.world is None:
+            raise RuntimeError("ScriptedPusherPolicy has no world: give its env, or bind_env(policy, env)")
         path = self.pusher(self.world)
         if len(path) > MAX_WAYPOINTS:  # pruned shortest paths keep corners only; dropping one could cut a wall
             raise ValueError(f"the pusher's path has {len(path)} points, more than the env's {MAX_WAYPOINTS}")

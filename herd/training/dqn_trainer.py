@@ -9,6 +9,10 @@ world's RNG state at the start of the next episode: a killed run resumed from th
 ends with the same weights as an uninterrupted one. With `num_envs > 1` the workers' episodes in
 progress are lost at a resume; the resumed run starts fresh episodes and differs from then on.
 
+With env.low_level herd or diffusion the collector runs the Q actor, epsilon-greedy and the path low
+level (herd.policies.hierarchical, the diffusion path policy of `policy.checkpoints.diffusion`); the
+replay buffer and the loss only see the pixel, as for SAM. The path noise streams are checkpointed too.
+
 With `run.eval_every > 0` the greedy policy is also evaluated at those same episode ends after each
 `run.eval_every` steps, on held-out seeds (herd.training.periodic_eval), without changing training; each
 improvement of its score is written to `checkpoints/best/`.
@@ -16,6 +20,7 @@ improvement of its score is written to `checkpoints/best/`.
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from pathlib import Path
@@ -25,9 +30,12 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from torch import nn
 from torchrl.collectors import Collector
 from tqdm import tqdm
 
+from herd.policies.q_actor import make_qvalue_actor
 from herd.training.builders import (
     BUFFER_KEYS,
     build_buffer,
@@ -50,18 +58,85 @@ from herd.training.periodic_eval import PeriodicEval, Score, check_options
 from herd.training.registry import check_policy_config
 from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config
+from herd.world.config import NUM_ACTIONS
 
 _log = logging.getLogger(__name__)
 
 
+# env.low_level -> the policy type whose checkpoints the DQN trainer writes with it in the loop
+POLICY_OF_LOW_LEVEL = {"spfa": "spatial_q", "herd": "herd", "diffusion": "q_diffusion"}
+
+
 def check_low_level(cfg: Any) -> None:
-    """Only `spfa` can be trained for now: the DQN trainer does not yet run a path policy in its loop."""
-    low_level = cfg.env.get("low_level", "spfa")
-    if low_level != "spfa":
+    """env.low_level and policy.type must agree; a path low level needs its trained diffusion checkpoint."""
+    low_level = str(cfg.env.get("low_level", "spfa"))
+    if low_level not in POLICY_OF_LOW_LEVEL:
+        raise ConfigError(f"env.low_level must be one of {sorted(POLICY_OF_LOW_LEVEL)}, got {low_level!r}")
+    expected, policy_type = POLICY_OF_LOW_LEVEL[low_level], str(cfg.policy.type)
+    if policy_type != expected:
         raise ConfigError(
-            f"env.low_level={low_level}: the diffusion and herd low levels are not available yet for training "
-            "(the DQN trainer does not yet run the diffusion path policy in its loop); use env.low_level=spfa"
+            f"env.low_level={low_level} trains policy.type={expected}, but policy.type={policy_type}; "
+            f"set policy.type={expected} (or the matching env.low_level)"
         )
+    if low_level == "spfa":
+        return
+    from herd.training.checkpoint import CheckpointError, resolve_checkpoint
+
+    given = cfg.policy.checkpoints.get("diffusion")
+    try:
+        folder = resolve_checkpoint(given)
+        trained = json.loads((folder / "config.json").read_text()).get("diffusion") or {}
+    except (CheckpointError, OSError, ValueError) as err:
+        raise ConfigError(
+            f"policy.checkpoints.diffusion={given}: {err} (train the low level first: python -m herd.collect, then "
+            "python -m herd.train +experiment=diffusion; README: HeRD end to end)"
+        ) from None
+    wanted = cfg.get("diffusion")
+    if wanted is not None and trained and (wanted.name, dict(wanted.kwargs)) != (trained["name"], trained["kwargs"]):
+        raise ConfigError(
+            f"diffusion={wanted.name}, but policy.checkpoints.diffusion={given} holds the {trained['name']} network; "
+            f"train one with python -m herd.train +experiment=diffusion diffusion={wanted.name} and give its folder"
+        )
+
+
+def build_low_level(cfg: Any, seed: int) -> nn.Module | None:
+    """The path low level that follows the Q actor (and its exploration) for env.low_level herd | diffusion.
+
+    herd: HierarchicalLowLevel (bound to the env it acts in later); diffusion: the pixel's goal, then the
+    diffusion path to it, every step (the only-diffusion ablation). None for spfa.
+    """
+    low_level = str(cfg.env.get("low_level", "spfa"))
+    if low_level == "spfa":
+        return None
+    from herd.policies.diffusion_path import ActionGoal
+    from herd.policies.hierarchical import HierarchicalLowLevel
+    from herd.policies.registry import load_component
+
+    options = OmegaConf.to_container(cfg.diffusion, resolve=True) if cfg.get("diffusion") is not None else None
+    path_policy = load_component("diffusion", cfg.policy.checkpoints.diffusion).use_sampler(options).reset(seed)
+    decimals = cfg.env.get("action_pose_decimals", 2)
+    if low_level == "herd":
+        return HierarchicalLowLevel(path_policy, None, decimals)
+    path_policy.pose_decimals = decimals
+    return TensorDictSequential(ActionGoal(decimals), path_policy)
+
+
+class UniformWarmup(TensorDictModuleBase):
+    """While `active`, replaces `action` by uniform random pixels (the global torch RNG, as TorchRL's
+    random frames): the reference's warm-up, for a collection policy that must still run its low level."""
+
+    in_keys = ["action"]
+    out_keys = ["action"]
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.active = True
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self.active:
+            action = tensordict.get("action")
+            tensordict.set("action", torch.randint(0, NUM_ACTIONS, action.shape, device=action.device))
+        return tensordict
 
 
 class EpisodeRecords:
@@ -118,11 +193,28 @@ class DQNTrainer(RunLogger):
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
+        if cfg.trainer.get("init_qnet"):  # before the loss copies it into the target network; a resume overrides it
+            from herd.policies.registry import load_component
+
+            self.net.load_state_dict(load_component("qnet", cfg.trainer.init_qnet).state_dict())
         self.dqn = build_dqn(cfg, self.net)
         self.policy, self.egreedy = build_exploration(cfg, self.dqn, self.device)
+        # With a path low level the collector runs actor -> epsilon-greedy -> path policy, and uniform
+        # warm-up pixels come from UniformWarmup before the path policy: the collector's own random frames
+        # would draw random waypoints too. trainer.warmup=policy warms up with the epsilon-greedy actor.
+        self.low_level = build_low_level(cfg, int(cfg.seed))
+        uniform = self.low_level is not None and cfg.trainer.warmup == "uniform"
+        self.uniform_warmup = UniformWarmup() if uniform else None
+        chain = [m for m in (self.uniform_warmup, self.low_level) if m is not None]
+        self.collect_policy = TensorDictSequential(self.policy, *chain) if chain else self.policy
         self.buffer = build_buffer(cfg)
         self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
-        self.validator = PeriodicEval(cfg, self.net, self.device) if int(cfg.run.eval_every) > 0 else None
+        self.validator = None
+        if int(cfg.run.eval_every) > 0:
+            greedy = make_qvalue_actor(self.net)
+            eval_low = build_low_level(cfg, int(cfg.run.eval_seed))  # its own noise: training is not touched
+            eval_policy = greedy if eval_low is None else TensorDictSequential(greedy, eval_low)
+            self.validator = PeriodicEval(cfg, self.net, self.device, eval_policy)
         self.best: Score | None = None
         self.frames = 0  # env steps collected, warm-up included
         self.updates = 0
@@ -131,6 +223,8 @@ class DQNTrainer(RunLogger):
         self._env = None
         self._episode_rng: dict | None = None  # world RNG at the start of the episode to replay on resume
         self._rng_to_restore: dict | None = None
+        self._noise_to_restore: dict | None = None  # the path policy's noise streams, from the checkpoint
+        self._route_seen = (0, 0)  # the low level's (samples, calls) at the last log
         self._buffer_dump: Path | None = None  # the checkpoint's replay buffer, not loaded yet
         self._restore()
 
@@ -145,7 +239,23 @@ class DQNTrainer(RunLogger):
             "counters": {"frames": self.frames, "updates": self.updates, "episodes": self.episodes},
             "rng": rng_state(),
             "episode_rng": self._episode_rng,
+            **({"path_noise": self._path_policy().noise_state()} if self.low_level is not None else {}),
         }
+
+    def _router(self):
+        """The HierarchicalLowLevel in the collection policy (None without the herd low level)."""
+        if self.low_level is None:
+            return None
+        from herd.policies.hierarchical import low_levels
+
+        found = low_levels(self.low_level)
+        return found[0] if found else None
+
+    def _path_policy(self):
+        """The diffusion path policy inside the low level (its noise streams are checkpointed)."""
+        from herd.policies.diffusion_path import DiffusionPathPolicy
+
+        return next(m for m in self.low_level.modules() if isinstance(m, DiffusionPathPolicy))
 
     def save(self) -> Path:
         self._load_buffer()  # never write (and prune down to) an empty buffer over the checkpoint's
@@ -176,6 +286,7 @@ class DQNTrainer(RunLogger):
             _log.warning("%s has no replay buffer (only the newest checkpoint keeps one): it starts empty", folder)
         self._rng_to_restore = state["rng"]  # applied once the collector exists (building it draws numbers)
         self._episode_rng = state.get("episode_rng")
+        self._noise_to_restore = state.get("path_noise")  # applied once the collector exists (it probes the policy)
         self.resumed_from = folder
 
     # --- training -----------------------------------------------------------------------------
@@ -207,12 +318,18 @@ class DQNTrainer(RunLogger):
             env.replay_episode(numpy_tuple(self._episode_rng))  # the episode the checkpoint was taken before
         else:  # workers' episodes in progress are lost: fresh ones, seeded by where the run stopped
             env = build_env(self.cfg, seed=int(self.cfg.seed) + 7919 * self.frames)
+        if self.uniform_warmup is not None:
+            self.uniform_warmup.active = self.frames < int(t.learning_starts)
+        if self.low_level is not None:
+            from herd.policies.hierarchical import bind_env
+
+            bind_env(self.collect_policy, env)  # HeRD's router asks this env's worlds
         collector = Collector(
             env,
-            self.policy,
+            self.collect_policy,
             frames_per_batch=int(t.frames_per_batch) * int(r.num_envs),
             total_frames=target - self.frames,
-            init_random_frames=warmup_left or None,
+            init_random_frames=(warmup_left or None) if self.low_level is None and t.warmup == "uniform" else None,
             policy_device=self.device,
             storing_device="cpu",
             env_device="cpu",
@@ -221,6 +338,10 @@ class DQNTrainer(RunLogger):
         if self._rng_to_restore is not None:
             set_rng_state(self._rng_to_restore)
             self._rng_to_restore = None
+        if self.low_level is not None:  # the collector's probe call must not count as an episode's first step
+            path_policy, noise = self._path_policy(), self._noise_to_restore
+            path_policy.reset() if noise is None else path_policy.load_noise_state(noise)
+            self._noise_to_restore = None
         logger = self.logger
         records = EpisodeRecords(int(r.num_envs))
         bar = tqdm(total=target, initial=self.frames, disable=not r.progress_bar, unit="step", dynamic_ncols=True)
@@ -239,6 +360,8 @@ class DQNTrainer(RunLogger):
                 flat = batch.reshape(-1)
                 n = flat.numel()
                 self.frames += n
+                if self.uniform_warmup is not None:  # the next batch's actions: still the warm-up's?
+                    self.uniform_warmup.active = self.frames < int(t.learning_starts)
                 self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
                 done_eps = records.add(batch)
                 self.episodes += len(done_eps)
@@ -306,6 +429,11 @@ class DQNTrainer(RunLogger):
         }
         if losses:
             metrics["train/loss"] = float(np.mean(losses))
+        router = self._router()
+        if router is not None and router.calls > self._route_seen[1]:  # HeRD: the share of steps drawn by diffusion
+            samples, calls = router.samples - self._route_seen[0], router.calls - self._route_seen[1]
+            metrics["train/diffusion_fraction"] = samples / calls
+            self._route_seen = (router.samples, router.calls)
         if recent:
             for key in ("reward", "boxes", "distance", "steps"):
                 metrics[f"train/episode_{key}"] = float(np.mean([e[key] for e in recent]))

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDictBase
+from torch import nn
 
 from herd.evaluation.episodes import METRICS, run_episodes
 from herd.policies.q_actor import make_qvalue_actor
@@ -62,33 +63,51 @@ class Score:
 
 
 class PeriodicEval:
-    """`PeriodicEval(cfg, net, device)(step)`: mean metrics over `eval_episodes` per layout, and a Score."""
+    """`PeriodicEval(cfg, net, device, policy)(step)`: mean metrics over `eval_episodes` per layout, and a Score.
 
-    def __init__(self, cfg: Any, net: torch.nn.Module, device: torch.device) -> None:
+    `policy` is the greedy policy built on `net` (default: the Q actor alone; HeRD: with its low level).
+    """
+
+    def __init__(self, cfg: Any, net: torch.nn.Module, device: torch.device, policy: nn.Module | None = None) -> None:
         r = cfg.run
         self.cfg = cfg
         self.net = net
-        self.device = device
-        self.actor = make_qvalue_actor(net)
+        self.actor = _OnDevice(make_qvalue_actor(net) if policy is None else policy, device)
         self.episodes = int(r.eval_episodes)
         self.seed = int(r.eval_seed)
         self.layouts = [str(layout) for layout in cfg.eval.layouts]
 
-    def _act(self, td: TensorDictBase) -> TensorDictBase:
-        out = self.actor(td.select("observation").to(self.device))
-        td["action"] = out["action"].to("cpu")
-        return td
-
     def __call__(self, step: int) -> tuple[dict[str, float], Score]:
         saved, training = rng_state(), self.net.training
         self.net.eval()
+        for module in self.actor.modules():  # a path policy draws the same noise at every evaluation
+            if hasattr(module, "row_generators"):
+                module.reset()
         try:
             rows = []
             for layout in self.layouts:
-                rows += run_episodes(self._act, self.cfg, layout, self.episodes, self.seed, policy_name="val")
+                rows += run_episodes(self.actor, self.cfg, layout, self.episodes, self.seed, policy_name="val")
         finally:
             set_rng_state(saved)
             self.net.train(training)
         means = {m: float(np.mean([row[m] for row in rows])) for m in METRICS}
         score = Score(step, means["boxes"], means["distance"], self.episodes, self.layouts, self.seed)
         return means, score
+
+
+class _OnDevice(nn.Module):
+    """Runs the policy on the network's device and writes its outputs back into the (CPU) tensordict.
+
+    An nn.Module, so run_episodes binds a hierarchical low level inside it to the episodes' env.
+    """
+
+    def __init__(self, policy: nn.Module, device: torch.device) -> None:
+        super().__init__()
+        self.policy, self.device = policy, device
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        out = self.policy(td.clone(False).to(self.device))
+        for key in out.keys():  # noqa: SIM118 (a TensorDict: keys() is its top-level keys)
+            if key not in td.keys():  # noqa: SIM118
+                td.set(key, out.get(key).to("cpu"))
+        return td

@@ -77,10 +77,13 @@ class DQNSettings:
     momentum: float
     weight_decay: float
     grad_clip: float
+    init_qnet: str = ""  # a checkpoint whose Q-network a fresh run starts from (fine-tuning); "": random init
+    warmup: str = "uniform"  # uniform: random pixels until learning_starts (reference); policy: at eps_init
 
     CHECKS = (
         positive("total_steps", "batch_size", "buffer_size", "frames_per_batch", "target_update_every", "lr"),
         non_negative("learning_starts", "updates_per_step", "eps_steps", "weight_decay"),
+        lambda s: [] if s.warmup in ("uniform", "policy") else [f"warmup must be uniform or policy, got {s.warmup!r}"],
     )
 
 

@@ -129,7 +129,7 @@ def test_herd_runs_the_pipeline_on_the_given_path_when_the_shortest_path_does_no
     env = _env(low_level="herd")
     robot, goal = _through_column(env.world)
     action = goal_to_action(goal, env.world.action_pose())
-    assert not env._shortest_path_pushes(action)  # so the given path is the one executed
+    assert not env.shortest_path_pushes(action)  # so the given path is the one executed
     nxt, res = _step_spied(env, _straight(robot, goal), action=action)
     assert nxt["repaired_segments"].item() > 0 and not res.collision_any
 

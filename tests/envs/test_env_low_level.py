@@ -29,7 +29,7 @@ def _actions_by_push(env) -> tuple[int, int]:
     """A pixel whose shortest path pushes a box, and one whose path does not and ends far from _ahead."""
     pushing = free = None
     for a in range(0, 9216, 37):
-        if env._shortest_path_pushes(a):
+        if env.shortest_path_pushes(a):
             pushing = a if pushing is None else pushing
         elif np.hypot(*(env.world.goal_from_action(a) - _ahead(env))) > 2.0:
             free = a if free is None else free

@@ -8,6 +8,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import herd.evaluate
+from herd.envs import make_env
 from herd.evaluate import evaluate, main
 from herd.models import make_qnet
 from herd.training.checkpoint import Checkpointer
@@ -92,7 +93,7 @@ def _another_net(run: Path) -> Path:
 @pytest.mark.parametrize(
     ("argv", "code", "says"),
     [
-        (["{run}", "--baseline", "greedy"], 2, "invalid choice: 'greedy'"),
+        (["{run}", "--baseline", "greedyy"], 2, "invalid choice: 'greedyy'"),
         (["{run}", "--layout", "small_empty", "--layout", "nowhere"], 2, "invalid choice: 'nowhere'"),
         (["{run}", "--episodes", "0"], 2, "--episodes must be positive"),
         (["{run}/no_such_folder"], 1, "no checkpoint found"),
@@ -126,8 +127,8 @@ def test_evaluate_from_python_refuses_zero_episodes_and_unknown_layouts(run, no_
         evaluate(run, episodes=0)
     with pytest.raises(ValueError, match="unknown layout 'nowhere'"):
         evaluate(run, layouts=["small_empty", "nowhere"], episodes=1)
-    with pytest.raises(ValueError, match="unknown baseline 'greedy'"):
-        evaluate(run, episodes=1, baselines=("greedy",))
+    with pytest.raises(ValueError, match="unknown baseline 'greedyy'"):
+        evaluate(run, episodes=1, baselines=("greedyy",))
 
 
 def test_set_replaces_a_stored_key_and_names_the_output_folder(run):
@@ -186,3 +187,27 @@ def test_an_evaluation_killed_before_its_results_is_run_again(run, capsys):
     with pytest.raises(SystemExit):  # a complete result is still never replaced silently
         main([str(run)])
     assert "already holds results" in capsys.readouterr().err
+
+
+def test_another_evaluation_seed_gets_its_own_folder(tmp_path):
+    from herd.evaluate import default_out_dir
+
+    step = tmp_path / "checkpoints" / "step_00000010"
+    assert default_out_dir(step) == default_out_dir(step, 1) == tmp_path / "eval" / "step_00000010"
+    assert default_out_dir(step, 2) == tmp_path / "eval" / "step_00000010+eval.seed=2"
+
+
+def test_the_greedy_heuristic_baseline_plays_on_the_same_rooms_with_its_own_low_level(tmp_path):
+    """`greedy` gives paths, so its episodes run with low_level=diffusion although the SAM config says spfa."""
+    from herd.evaluate import BASELINES, evaluate
+    from herd.policies.scripted_pusher import ScriptedPusherPolicy
+
+    shipped = Path(__file__).resolve().parents[2] / "experiments" / "sam_small_empty" / "seed0" / "checkpoint_best"
+    assert "greedy" in BASELINES
+    summary = evaluate(shipped, episodes=1, videos=0, out_dir=tmp_path, progress=False, baselines=("greedy",))
+    assert summary["greedy"]["small_empty"]["boxes_mean"] >= 1  # the pusher delivers
+    rows = (tmp_path / "episodes.csv").read_text().splitlines()
+    ids = {line.split(",")[0]: line.split(",")[3] for line in rows[1:]}
+    assert ids["greedy"] == ids["dqn"]  # the same room
+    with pytest.raises(RuntimeError, match="bind_env"):
+        ScriptedPusherPolicy()(make_env("small_empty", seed=0, low_level="diffusion").reset())

@@ -21,3 +21,16 @@ def test_the_shipped_best_checkpoint_replays_its_first_recorded_episode(tmp_path
     assert stats["boxes_mean"] == int(recorded["boxes"])
     assert stats["steps_mean"] == int(recorded["steps"])
     assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
+
+
+HERD = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+
+
+def test_the_shipped_herd_checkpoint_replays_its_first_recorded_episode(tmp_path):
+    """The hierarchical policy end to end: Q-network, router, diffusion sampling and feasibility, as tabled."""
+    recorded = next(csv.DictReader((HERD.parents[1] / "eval" / "best_step_00006063" / "episodes.csv").open()))
+    summary = evaluate(HERD, episodes=1, videos=0, out_dir=tmp_path, progress=False)
+    stats = summary["herd"]["small_empty"]
+    assert stats["boxes_mean"] == int(recorded["boxes"])
+    assert stats["steps_mean"] == int(recorded["steps"])
+    assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)

@@ -140,8 +140,10 @@ def _train_to_end(*overrides: str) -> None:
 
 
 def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tmp_path):
+    diffusion = Path(__file__).resolve().parents[2] / "experiments" / "diffusion_paths" / "checkpoint_best"
     _train_to_end(
         "+experiment=herd",
+        f"policy.checkpoints.diffusion={diffusion}",
         "trainer.total_steps=12",
         "trainer.learning_starts=6",
         "eval.episodes=1",
@@ -151,7 +153,7 @@ def test_herd_experiment_trains_on_mixed_rooms_and_evaluates_the_four_layouts(tm
     )
     (folder,) = (tmp_path / "eval").glob("step_*")  # the final step's folder, as herd.evaluate names it
     summary = json.loads((folder / "summary.json").read_text())
-    assert sorted(summary["dqn"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
+    assert sorted(summary["herd"]) == ["large_columns", "large_divider", "small_columns", "small_empty"]
     _, config = load_checkpoint(resolve_checkpoint(tmp_path))
     assert config["env"]["layout"] == "large_mixed" and config["reward"]["progress"] == "max"
 
@@ -324,22 +326,23 @@ def test_rerunning_a_finished_run_does_not_load_its_replay_buffer(failed_eval, t
     assert result["finished"] and result["resumed_from"].endswith("step_00000116")
 
 
-# --- low levels that need a policy that does not exist yet ---------------------------------------------
-@pytest.mark.parametrize("low_level", ["diffusion", "herd"])
-def test_the_trainer_refuses_low_levels_without_a_policy(low_level, tmp_path):
+# --- a path low level needs the matching policy type and a trained diffusion checkpoint -------------------
+@pytest.mark.parametrize(("low_level", "policy_type"), [("diffusion", "q_diffusion"), ("herd", "herd")])
+def test_the_trainer_refuses_a_low_level_without_its_policy_type(low_level, policy_type, tmp_path):
     from herd.training.dqn_trainer import DQNTrainer
 
-    with pytest.raises(ValueError, match=f"env.low_level={low_level}: .* not available yet for training"):
+    with pytest.raises(ValueError, match=f"env.low_level={low_level} trains policy.type={policy_type}"):
         DQNTrainer(_compose(f"env.low_level={low_level}"), tmp_path)
     assert not any(tmp_path.iterdir())
 
 
-def test_herd_train_refuses_the_diffusion_low_level_at_start_up(tmp_path):
-    proc = _train(tmp_path, ("env.low_level=diffusion",))
+def test_herd_train_refuses_a_missing_diffusion_checkpoint_at_start_up(tmp_path):
+    missing = tmp_path / "no_such_run"
+    proc = _train(tmp_path, ("env.low_level=herd", "policy.type=herd", f"+policy.checkpoints.diffusion={missing}"))
     out, _ = proc.communicate(timeout=300)
     assert proc.returncode != 0
-    assert "the diffusion and herd low levels are not available yet for training" in out, out
-    assert "needs a path" not in out and not (tmp_path / "checkpoints").exists()
+    assert f"policy.checkpoints.diffusion={missing}" in out and "+experiment=diffusion" in out, out
+    assert not (tmp_path / "checkpoints").exists()
 
 
 def test_a_run_whose_newest_checkpoint_is_truncated_resumes_from_the_one_before(failed_eval, tmp_path, caplog):

@@ -1,0 +1,17 @@
+- +experiment=herd
+- env=small_empty
+- trainer.init_qnet=experiments/sam_small_empty/seed0/checkpoint_best
+- trainer.eps_init=0.1
+- trainer.warmup=policy
+- trainer.learning_starts=500
+- trainer.eps_steps=3000
+- trainer.total_steps=8000
+- run.eval_every=2000
+- run.eval_episodes=10
+- eval.layouts=[small_empty]
+- eval.episodes=20
+- eval.videos=1
+- run.threads=1
+- run.progress_bar=false
+- run.max_wall_minutes=80
+- policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best
