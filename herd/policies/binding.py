@@ -24,8 +24,14 @@ def bind_env(policy: Any, env: Any) -> Any:
 
 
 def unwrap_env(env: Any) -> Any:
-    """The env under any TransformedEnv chain (where a world or a batch of them lives)."""
-    while hasattr(env, "base_env"):
+    """The env under any TransformedEnv chain (where a world or a batch of them lives).
+
+    An isinstance test, not hasattr(env, "base_env"): a ParallelEnv answers every attribute with a
+    dispatcher to its workers, so the hasattr loop never ends on one.
+    """
+    from torchrl.envs import TransformedEnv  # here: this module stays torch-light for herd.evaluation
+
+    while isinstance(env, TransformedEnv):
         env = env.base_env
     return env
 

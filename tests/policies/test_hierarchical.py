@@ -173,6 +173,25 @@ def test_parallel_env_collector_asks_each_worker_for_its_own_row(path_policy):
         env.close(raise_if_closed=False)  # the collector's shutdown closed it
 
 
+def test_parallel_env_workers_answer_for_their_own_row_and_action():
+    """Row 1 gets an action whose answer differs from row 0's action in its own room, so a worker that
+    answered for another row's action fails this."""
+    serial = SerialEnv(2, lambda: make_env("small_empty", low_level="herd"))
+    serial.set_seed(7)
+    serial.reset()
+    row1 = [serial._envs[1].shortest_path_pushes(a) for a in range(0, 9216, 97)]
+    assert len(set(row1)) == 2, "the room has no goal whose shortest path pushes (or none that does not)"
+    a, b = 97 * row1.index(True), 97 * row1.index(False)
+    expected = [serial._envs[0].shortest_path_pushes(a), False]
+    serial.close()
+    env = make_parallel_env(2, "small_empty", seed=7, low_level="herd", mp_start_method="fork")
+    try:
+        env.reset()
+        assert ShortestPathRouter(env)(torch.tensor([a, b])).tolist() == expected
+    finally:
+        env.close()
+
+
 def test_parallel_env_without_row_numbers_is_refused():
     env = ParallelEnv(2, lambda: make_env("small_empty", low_level="herd"), mp_start_method="fork")
     try:
