@@ -5,11 +5,14 @@ fails here instead of silently breaking the committed tables.
 """
 
 import csv
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from herd.evaluate import evaluate
+from herd.evaluation.trace import trace_first_steps
 
 SHIPPED = Path(__file__).resolve().parents[2] / "experiments" / "sam_small_empty" / "seed0"
 
@@ -23,14 +26,22 @@ def test_the_shipped_best_checkpoint_replays_its_first_recorded_episode(tmp_path
     assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
 
 
-HERD = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+HERD = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd"
 
 
-def test_the_shipped_herd_checkpoint_replays_its_first_recorded_episode(tmp_path):
-    """The hierarchical policy end to end: Q-network, router, diffusion sampling and feasibility, as tabled."""
-    recorded = next(csv.DictReader((HERD.parents[1] / "eval" / "best_step_00006063" / "episodes.csv").open()))
-    summary = evaluate(HERD, episodes=1, videos=0, out_dir=tmp_path, progress=False)
-    stats = summary["herd"]["small_empty"]
-    assert stats["boxes_mean"] == int(recorded["boxes"])
-    assert stats["steps_mean"] == int(recorded["steps"])
-    assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
+def test_the_shipped_herd_checkpoint_replays_its_first_recorded_steps():
+    """The hierarchical policy end to end (Q-network, router, diffusion sampling, feasibility), step by step.
+
+    Not the whole episode: that replays only on CPUs with the recording's float kernels (herd.evaluation.trace).
+    """
+    recorded = json.loads((HERD / "first_steps_seed1.json").read_text())
+    assert any("waypoints" in row for row in recorded), "the trace must hold diffusion steps"
+    replayed = trace_first_steps(HERD / "checkpoints" / "best", steps=len(recorded))
+    assert [r["action"] for r in replayed] == [r["action"] for r in recorded]
+    assert [r["shortest_path_pushes"] for r in replayed] == [r["shortest_path_pushes"] for r in recorded]
+    assert [r["boxes"] for r in replayed] == [r["boxes"] for r in recorded]
+    for got, want in zip(replayed, recorded, strict=True):
+        assert np.allclose(got["robot_pose"], want["robot_pose"], atol=1e-3)
+        assert ("waypoints" in got) == ("waypoints" in want)
+        if "waypoints" in want:
+            assert np.allclose(got["waypoints"], want["waypoints"], atol=1e-3)
