@@ -42,9 +42,9 @@ def trace_first_steps(checkpoint: str | Path, steps: int, layout: str | None = N
         for _ in range(steps):
             td = loaded.module(td)
             row: dict[str, Any] = {"action": int(td["action"].reshape(-1)[0])}
-            if ROUTE_KEY in td.keys():
+            if ROUTE_KEY in td:
                 row["shortest_path_pushes"] = bool(td[ROUTE_KEY].reshape(-1)[0])
-            if "waypoints" in td.keys() and bool(td["waypoints_valid"].reshape(-1).any()):
+            if "waypoints" in td and bool(td["waypoints_valid"].reshape(-1).any()):
                 row["waypoints"] = td["waypoints"].reshape(-1, 2).tolist()
             td = env.step(td)
             row["robot_pose"] = np.asarray(env.world.robot_pose, dtype=float).tolist()
