@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Tables I and II at lite scale (issue 12), on the shortened schedule "lite-20k": 1,000 uniform warm-up
+# steps, then 20,000 env steps of Double DQN (the reference runs 60,000; this 2-core CPU does 4-9 steps/s
+# on the large rooms), a periodic evaluation every 5,000 steps of 5 episodes per layout on the held-out
+# stream seed 1000 keeping checkpoints/best, the rest as the reference. Every row has this schedule.
+# Training (from the repository root; each resumes from its run folder when started again):
+#   C="trainer.total_steps=20000 run.eval_episodes=5 run.threads=1 run.progress_bar=false eval.log_videos=false \
+#      eval.episodes=0 run.max_wall_minutes=110"          # eval.episodes=0: the tables below evaluate `best`
+#   D=policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best   # the shipped lite low level
+#   for env in small_empty small_columns large_columns large_divider; do
+#     python -m herd.train +experiment=sam env=$env seed=0 $C; done                # Table I, SAM
+#   python -m herd.train +experiment=herd seed=0 $C $D                              # Table I, HeRD (large_mixed)
+#   python -m herd.train +experiment=no_diffusion seed=0 $C                         # Table II
+#   python -m herd.train +experiment=only_diffusion seed=0 $C $D                    # Table II
+#   python -m herd.train +experiment=cumulative_progress seed=0 $C $D               # Table II
+#   python -m herd.train +experiment=no_step_penalty seed=0 $C $D                   # Table II
+#   (and seed=1, ...: every option above but seed is outside the run folder's name or the same for all)
+# Then: bash experiments/tables_lite/run.sh RUNS_ROOT
+# copies each lite-20k run's best checkpoint (no replay buffer), logs and overrides here, records its
+# wall-clock (its last start's config to its last checkpoint, periodic evaluations included), and writes the tables on
+# evaluation seeds 1 (the reference's) and 2 from the copies, with one GIF per environment and policy.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+runs=${1:-runs}
+out=experiments/tables_lite
+copies=()
+for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
+  [ -d "$src/checkpoints/best" ] || continue
+  name=$(basename "$(dirname "$src")")_$(basename "$src" | sed -n 's/.*env=\([a-z_]*\).*/\1_/p')seed$(basename "$src" | sed 's/.*seed=\([0-9]*\).*/\1/')
+  dst="$out/runs/$name"
+  rm -rf "$dst"; mkdir -p "$dst/checkpoints/best"
+  cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
+  cp -r "$src/logs" "$dst/logs"
+  rm -rf "$dst/logs/"*/videos  # the CSV logger's raw video tensors (50 MB each); the GIFs are in eval/
+  cp "$src/.hydra/overrides.yaml" "$dst/overrides.yaml"
+  mkdir -p "$dst/eval"
+  for held in "$src"/eval/best_step_*; do  # evaluations of `best` already run: herd.tables reuses them
+    if [ -f "$held/summary.json" ]; then cp -r "$held" "$dst/eval/"; fi
+  done
+  first=$(stat -c %Y "$src/.hydra/config.yaml")
+  last=$(stat -c %Y "$(ls -d "$src"/checkpoints/step_* | tail -n 1)")
+  steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
+  echo "{\"run\": \"$name\", \"env_steps\": $steps, \"wall_minutes\": $(( (last - first) / 60 ))}" > "$dst/wall_clock.json"
+  copies+=("$dst")
+done
+for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms
+  .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
+    --videos 1 --curves herd,no_diffusion --no-progress
+done
