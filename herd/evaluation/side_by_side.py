@@ -51,7 +51,8 @@ def side_by_side(gifs: Sequence[str | Path], labels: Sequence[str], out: str | P
     out = Path(out)
     with VideoWriter(out, fps=fps) as writer:
         for t in range(max(len(c) for c in clips)):
-            tiles = [_labelled(c[min(t, len(c) - 1)], label, height, width) for c, label in zip(clips, labels, strict=True)]
+            frames = [c[min(t, len(c) - 1)] for c in clips]
+            tiles = [_labelled(f, label, height, width) for f, label in zip(frames, labels, strict=True)]
             row = [tiles[0]]
             for tile in tiles[1:]:
                 row += [gap, tile]
