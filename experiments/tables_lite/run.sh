@@ -47,3 +47,11 @@ for seed in 1 2; do  # the reference's evaluation seed, and a second set of room
   .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
     --videos 1 --curves herd,no_diffusion --no-progress
 done
+# HeRD beside SAM on each environment's first test room (eval seed 1: both drove the same room)
+for env in small_empty small_columns large_columns large_divider; do
+  sam=$(ls "$out"/runs/sam_${env}_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)
+  herd=$(ls "$out"/runs/herd_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)
+  if [ -n "$sam" ] && [ -n "$herd" ]; then
+    .venv/bin/python -m herd.evaluation.side_by_side "$sam" "$herd" --labels SAM HeRD --out "$out/videos/${env}_sam_vs_herd.gif"
+  fi
+done
