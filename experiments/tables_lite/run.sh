@@ -23,12 +23,14 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs}
 out=experiments/tables_lite
-copies=()
+jobs_=()
 for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   [ -d "$src/checkpoints/best" ] || continue
   name=$(basename "$(dirname "$src")")_$(basename "$src" | sed -n 's/.*env=\([a-z_]*\).*/\1_/p')seed$(basename "$src" | sed 's/.*seed=\([0-9]*\).*/\1/')
   dst="$out/runs/$name"
-  rm -rf "$dst"; mkdir -p "$dst/checkpoints/best"
+  # a copy of this same checkpoint keeps its evaluations (herd.tables reuses them); another one starts clean
+  if ! cmp -s "$src/checkpoints/best/state.pt" "$dst/checkpoints/best/state.pt"; then rm -rf "$dst"; fi
+  rm -rf "$dst/logs"; mkdir -p "$dst/checkpoints/best"
   cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
   cp -r "$src/logs" "$dst/logs"
   rm -rf "$dst/logs/"*/videos  # the CSV logger's raw video tensors (50 MB each); the GIFs are in eval/
@@ -41,12 +43,17 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   last=$(stat -c %Y "$(ls -d "$src"/checkpoints/step_* | tail -n 1)")
   steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
   echo "{\"run\": \"$name\", \"env_steps\": $steps, \"wall_minutes\": $(( (last - first) / 60 ))}" > "$dst/wall_clock.json"
-  copies+=("$dst")
 done
-for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms
+copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
+for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms; one core each
   .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
-    --videos 1 --curves herd,no_diffusion --no-progress
+    --videos 1 --curves herd,no_diffusion --no-progress > "$out/tables_seed$seed.log" 2>&1 &
+  jobs_+=($!)
 done
+status=0
+for job in "${jobs_[@]}"; do wait "$job" || status=1; done
+cat "$out"/tables_seed{1,2}.log
+[ "$status" -eq 0 ] || { echo "herd.tables failed: see $out/tables_seed*.log" >&2; exit 1; }
 # HeRD beside SAM on each environment's first test room (eval seed 1: both drove the same room)
 for env in small_empty small_columns large_columns large_divider; do
   sam=$(ls "$out"/runs/sam_${env}_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)

@@ -57,6 +57,23 @@ def trace_first_steps(checkpoint: str | Path, steps: int, layout: str | None = N
     return rows
 
 
+def trace_mismatches(replayed: list[dict], recorded: list[dict], atol: float = 1e-3) -> list[str]:
+    """What differs between two traces, one line per difference (empty: they agree within `atol`)."""
+    if len(replayed) != len(recorded):
+        return [f"{len(replayed)} steps replayed, {len(recorded)} recorded"]
+    found = []
+    for i, (got, want) in enumerate(zip(replayed, recorded, strict=True)):
+        for key in ("action", "shortest_path_pushes", "boxes"):
+            if got.get(key) != want.get(key):
+                found.append(f"step {i}: {key} {got.get(key)} != {want.get(key)}")
+        for key in ("robot_pose", "waypoints"):
+            if (key in got) != (key in want):
+                found.append(f"step {i}: {key} {'only replayed' if key in got else 'only recorded'}")
+            elif key in want and not np.allclose(got[key], want[key], atol=atol):
+                found.append(f"step {i}: {key} differs by more than {atol}")
+    return found
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")

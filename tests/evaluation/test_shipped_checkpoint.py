@@ -8,11 +8,10 @@ import csv
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from herd.evaluate import evaluate
-from herd.evaluation.trace import trace_first_steps
+from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 SHIPPED = Path(__file__).resolve().parents[2] / "experiments" / "sam_small_empty" / "seed0"
 
@@ -37,11 +36,4 @@ def test_the_shipped_herd_checkpoint_replays_its_first_recorded_steps():
     recorded = json.loads((HERD / "first_steps_seed1.json").read_text())
     assert any("waypoints" in row for row in recorded), "the trace must hold diffusion steps"
     replayed = trace_first_steps(HERD / "checkpoints" / "best", steps=len(recorded))
-    assert [r["action"] for r in replayed] == [r["action"] for r in recorded]
-    assert [r["shortest_path_pushes"] for r in replayed] == [r["shortest_path_pushes"] for r in recorded]
-    assert [r["boxes"] for r in replayed] == [r["boxes"] for r in recorded]
-    for got, want in zip(replayed, recorded, strict=True):
-        assert np.allclose(got["robot_pose"], want["robot_pose"], atol=1e-3)
-        assert ("waypoints" in got) == ("waypoints" in want)
-        if "waypoints" in want:
-            assert np.allclose(got["waypoints"], want["waypoints"], atol=1e-3)
+    assert trace_mismatches(replayed, recorded) == []
