@@ -26,6 +26,8 @@ out=experiments/tables_lite
 jobs_=()
 for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   [ -d "$src/checkpoints/best" ] || continue
+  steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
+  if [ "$steps" -lt 21000 ]; then echo "skipped, still training (step $steps of 21000): $src"; continue; fi
   name=$(basename "$(dirname "$src")")_$(basename "$src" | sed -n 's/.*env=\([a-z_]*\).*/\1_/p')seed$(basename "$src" | sed 's/.*seed=\([0-9]*\).*/\1/')
   dst="$out/runs/$name"
   # a copy of this same checkpoint keeps its evaluations (herd.tables reuses them); another one starts clean
@@ -41,19 +43,19 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   done
   first=$(stat -c %Y "$src/.hydra/config.yaml")
   last=$(stat -c %Y "$(ls -d "$src"/checkpoints/step_* | tail -n 1)")
-  steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
   echo "{\"run\": \"$name\", \"env_steps\": $steps, \"wall_minutes\": $(( (last - first) / 60 ))}" > "$dst/wall_clock.json"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
 for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms; one core each
+  mkdir -p "$out/tables_seed$seed"
   .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
-    --videos 1 --curves herd,no_diffusion --no-progress > "$out/tables_seed$seed.log" 2>&1 &
+    --videos 1 --curves herd,no_diffusion --no-progress > "$out/tables_seed$seed/herd_tables.log" 2>&1 &
   jobs_+=($!)
 done
 status=0
 for job in "${jobs_[@]}"; do wait "$job" || status=1; done
-cat "$out"/tables_seed{1,2}.log
-[ "$status" -eq 0 ] || { echo "herd.tables failed: see $out/tables_seed*.log" >&2; exit 1; }
+cat "$out"/tables_seed{1,2}/herd_tables.log
+[ "$status" -eq 0 ] || { echo "herd.tables failed: see $out/tables_seed*/herd_tables.log" >&2; exit 1; }
 # HeRD beside SAM on each environment's first test room (eval seed 1: both drove the same room)
 for env in small_empty small_columns large_columns large_divider; do
   sam=$(ls "$out"/runs/sam_${env}_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)

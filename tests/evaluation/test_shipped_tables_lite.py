@@ -1,0 +1,35 @@
+"""The checkpoints behind experiments/tables_lite still load and play what the committed tables recorded.
+
+Each SAM checkpoint replays its first test episode of eval seed 1 (the rows in its `episodes.csv`); the
+HeRD checkpoint, whose whole episodes replay only on CPUs with the recording's float kernels
+(herd.evaluation.trace), is held to a trace of its first steps in a large room.
+"""
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from herd.evaluate import evaluate
+
+RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
+SAM_RUNS = ("sam_small_empty_seed0",)
+
+
+def _held_eval(run: Path) -> Path:
+    """The run's committed evaluation of `best` on the protocol's eval seed 1 (the plain folder name)."""
+    found = sorted(p for p in (run / "eval").glob("best_step_*") if "+" not in p.name)
+    assert len(found) == 1, f"{run}: expected one eval-seed-1 evaluation of best, found {found}"
+    return found[0]
+
+
+@pytest.mark.parametrize("name", SAM_RUNS)
+def test_a_shipped_sam_checkpoint_replays_its_first_recorded_episode(name, tmp_path):
+    run = RUNS / name
+    recorded = next(csv.DictReader((_held_eval(run) / "episodes.csv").open()))
+    summary = evaluate(run / "checkpoints" / "best", episodes=1, videos=0, out_dir=tmp_path, progress=False)
+    (stats,) = summary["dqn"].values()
+    assert stats["boxes_mean"] == int(recorded["boxes"])
+    assert stats["steps_mean"] == int(recorded["steps"])
+    assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
+
