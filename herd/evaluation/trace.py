@@ -69,6 +69,8 @@ def trace_mismatches(replayed: list[dict], recorded: list[dict], atol: float = 1
         for key in ("robot_pose", "waypoints"):
             if (key in got) != (key in want):
                 found.append(f"step {i}: {key} {'only replayed' if key in got else 'only recorded'}")
+            elif key in want and np.shape(got[key]) != np.shape(want[key]):
+                found.append(f"step {i}: {key} shape {np.shape(got[key])} != {np.shape(want[key])}")
             elif key in want and not np.allclose(got[key], want[key], atol=atol):
                 found.append(f"step {i}: {key} differs by more than {atol}")
     return found

@@ -32,4 +32,3 @@ def test_a_shipped_sam_checkpoint_replays_its_first_recorded_episode(name, tmp_p
     assert stats["boxes_mean"] == int(recorded["boxes"])
     assert stats["steps_mean"] == int(recorded["steps"])
     assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
-

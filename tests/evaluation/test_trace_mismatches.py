@@ -36,3 +36,6 @@ def test_each_kind_of_difference_is_named():
         "step 1: robot_pose differs by more than 0.001",
     ]
     assert trace_mismatches(TRACE[:1], TRACE) == ["1 steps replayed, 2 recorded"]
+    shorter = copy.deepcopy(TRACE)
+    shorter[0]["waypoints"] = shorter[0]["waypoints"][:1]
+    assert trace_mismatches(shorter, TRACE) == ["step 0: waypoints shape (1, 2) != (2, 2)"]
