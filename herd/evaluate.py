@@ -26,6 +26,7 @@ from tqdm import tqdm
 from herd.envs import LAYOUTS, resolve_env_config
 from herd.evaluation.episodes import Policy, run_episodes, table, write_results
 from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, policy_type_of
+from herd.training.builders import set_threads
 from herd.training.checkpoint import CheckpointError, resolve_checkpoint
 from herd.world.config import WorldConfig
 
@@ -299,7 +300,16 @@ def main(argv: list[str] | None = None) -> None:
         choices=sorted(POLICY_TYPES),
         help="build this registered policy type instead of the checkpoint's policy.type (e.g. q_diffusion)",
     )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        help="torch CPU threads (default 0: torch's, one per core); 1 when evaluations run side by side",
+    )
     args = parser.parse_args(argv)
+    if args.threads < 0:
+        parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
+    set_threads(args.threads)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos is not None and args.videos < 0:

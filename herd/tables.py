@@ -12,6 +12,7 @@ from pathlib import Path
 
 from herd.evaluation.paper_tables import ENVIRONMENTS, EXPERIMENTS, PROG, TablesError, make_tables
 from herd.evaluation.paper_tables import __doc__ as TABLES_DOC
+from herd.training.builders import set_threads
 
 
 def _names(text: str, allowed: Sequence[str], option: str, parser: argparse.ArgumentParser) -> list[str]:
@@ -44,7 +45,16 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated experiments drawn in curves.png (default: herd,no_diffusion; '' for none)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        help="torch CPU threads (default 0: torch's, one per core); 1 when evaluations run side by side",
+    )
     args = parser.parse_args(argv)
+    if args.threads < 0:
+        parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
+    set_threads(args.threads)
     if args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos < 0:

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -96,6 +97,7 @@ def _another_net(run: Path) -> Path:
         (["{run}", "--baseline", "greedyy"], 2, "invalid choice: 'greedyy'"),
         (["{run}", "--layout", "small_empty", "--layout", "nowhere"], 2, "invalid choice: 'nowhere'"),
         (["{run}", "--episodes", "0"], 2, "--episodes must be positive"),
+        (["{run}", "--threads", "-1"], 2, "--threads must be >= 0"),
         (["{run}/no_such_folder"], 1, "no checkpoint found"),
         (["corrupt"], 1, "no intact checkpoint"),
         (["corrupt/checkpoints/step_00000010"], 1, "state.pt is corrupt"),
@@ -211,3 +213,15 @@ def test_the_greedy_heuristic_baseline_plays_on_the_same_rooms_with_its_own_low_
     assert ids["greedy"] == ids["dqn"]  # the same room
     with pytest.raises(RuntimeError, match="bind_env"):
         ScriptedPusherPolicy()(make_env("small_empty", seed=0, low_level="diffusion").reset())
+
+
+def test_threads_pins_torch_for_the_evaluation(run, no_episodes, capsys):
+    """Two evaluations side by side at torch's one thread per core oversubscribe the cores (HeRD ran ~10x slower)."""
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        with pytest.raises(SystemExit):
+            main([str(run / "no_such_folder"), "--threads", "1"])
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)

@@ -183,3 +183,9 @@ def test_bad_input_is_one_line_and_plays_nothing(runs, tables, tmp_path, monkeyp
     err = capsys.readouterr().err
     assert exit_info.value.code == 1 and err.count("\n") == 1 and message.format(**names) in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_negative_thread_count_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path), "--out", str(tmp_path / "out"), "--threads", "-1"])
+    assert exit_info.value.code == 2 and "--threads must be >= 0" in capsys.readouterr().err
