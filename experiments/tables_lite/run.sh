@@ -46,10 +46,12 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   echo "{\"run\": \"$name\", \"env_steps\": $steps, \"wall_minutes\": $(( (last - first) / 60 ))}" > "$dst/wall_clock.json"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
-for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms; one core each
+# the two evaluation seeds side by side, one core and one torch thread each: torch's default of one thread
+# per core made two of them oversubscribe the 2 cores and run HeRD's episodes about 10x slower (measured)
+for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms
   mkdir -p "$out/tables_seed$seed"
   .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
-    --videos 1 --curves herd,no_diffusion --no-progress > "$out/tables_seed$seed/herd_tables.log" 2>&1 &
+    --videos 1 --curves herd,no_diffusion --no-progress --threads 1 > "$out/tables_seed$seed/herd_tables.log" 2>&1 &
   jobs_+=($!)
 done
 status=0

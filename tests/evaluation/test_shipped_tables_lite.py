@@ -6,14 +6,16 @@ HeRD checkpoint, whose whole episodes replay only on CPUs with the recording's f
 """
 
 import csv
+import json
 from pathlib import Path
 
 import pytest
 
 from herd.evaluate import evaluate
+from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-SAM_RUNS = ("sam_small_empty_seed0",)
+SAM_RUNS = ("sam_small_empty_seed0", "sam_small_columns_seed0")
 
 
 def _held_eval(run: Path) -> Path:
@@ -32,3 +34,11 @@ def test_a_shipped_sam_checkpoint_replays_its_first_recorded_episode(name, tmp_p
     assert stats["boxes_mean"] == int(recorded["boxes"])
     assert stats["steps_mean"] == int(recorded["steps"])
     assert stats["distance_mean"] == pytest.approx(float(recorded["distance"]), abs=1e-3)
+
+
+def test_the_shipped_herd_checkpoint_replays_its_first_recorded_steps():
+    run = RUNS / "herd_seed0"
+    recorded = json.loads((run / "first_steps_large_columns_seed1.json").read_text())
+    assert any("waypoints" in row for row in recorded), "the trace must hold diffusion steps"
+    replayed = trace_first_steps(run / "checkpoints" / "best", steps=len(recorded), layout="large_columns")
+    assert trace_mismatches(replayed, recorded) == []
