@@ -15,7 +15,7 @@ from herd.evaluate import evaluate
 from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-SAM_RUNS = ("sam_small_empty_seed0", "sam_small_columns_seed0")
+SAM_RUNS = ("sam_small_empty_seed0", "sam_small_empty_seed1", "sam_small_columns_seed0")
 
 
 def _held_eval(run: Path) -> Path:
