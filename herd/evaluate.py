@@ -269,6 +269,23 @@ def evaluate(
     return plan.run(progress)
 
 
+def add_threads_option(parser: argparse.ArgumentParser) -> None:
+    """--threads for the evaluation CLIs: torch's default of one thread per core oversubscribes the cores
+    when evaluations run side by side (two HeRD evaluations on 2 cores ran about 10x slower)."""
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        help="torch CPU threads (default 0: torch's, one per core); 1 when evaluations run side by side",
+    )
+
+
+def use_threads(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    if args.threads < 0:
+        parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
+    set_threads(args.threads)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -300,16 +317,9 @@ def main(argv: list[str] | None = None) -> None:
         choices=sorted(POLICY_TYPES),
         help="build this registered policy type instead of the checkpoint's policy.type (e.g. q_diffusion)",
     )
-    parser.add_argument(
-        "--threads",
-        type=int,
-        default=0,
-        help="torch CPU threads (default 0: torch's, one per core); 1 when evaluations run side by side",
-    )
+    add_threads_option(parser)
     args = parser.parse_args(argv)
-    if args.threads < 0:
-        parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
-    set_threads(args.threads)
+    use_threads(parser, args)
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos is not None and args.videos < 0:

@@ -10,9 +10,9 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
+from herd.evaluate import add_threads_option, use_threads
 from herd.evaluation.paper_tables import ENVIRONMENTS, EXPERIMENTS, PROG, TablesError, make_tables
 from herd.evaluation.paper_tables import __doc__ as TABLES_DOC
-from herd.training.builders import set_threads
 
 
 def _names(text: str, allowed: Sequence[str], option: str, parser: argparse.ArgumentParser) -> list[str]:
@@ -45,16 +45,9 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated experiments drawn in curves.png (default: herd,no_diffusion; '' for none)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
-    parser.add_argument(
-        "--threads",
-        type=int,
-        default=0,
-        help="torch CPU threads (default 0: torch's, one per core); 1 when evaluations run side by side",
-    )
+    add_threads_option(parser)
     args = parser.parse_args(argv)
-    if args.threads < 0:
-        parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
-    set_threads(args.threads)
+    use_threads(parser, args)
     if args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos < 0:
