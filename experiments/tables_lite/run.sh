@@ -17,7 +17,8 @@
 #   (and seed=1, ...: every option above but seed is outside the run folder's name or the same for all)
 # Then: bash experiments/tables_lite/run.sh RUNS_ROOT
 # copies each lite-20k run's best checkpoint (no replay buffer), logs and overrides here, records its
-# wall-clock (its last start's config to its last checkpoint, periodic evaluations included), and writes the tables on
+# wall-clock (`herd.evaluation.wall_clock`: summed from its speed log, so every resumed leg counts,
+# periodic evaluations included), and writes the tables on
 # evaluation seeds 1 (the reference's) and 2 from the copies, with one GIF per environment and policy.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -41,9 +42,7 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   for held in "$src"/eval/best_step_*; do  # evaluations of `best` already run: herd.tables reuses them
     if [ -f "$held/summary.json" ]; then cp -r "$held" "$dst/eval/"; fi
   done
-  first=$(stat -c %Y "$src/.hydra/config.yaml")
-  last=$(stat -c %Y "$(ls -d "$src"/checkpoints/step_* | tail -n 1)")
-  echo "{\"run\": \"$name\", \"env_steps\": $steps, \"wall_minutes\": $(( (last - first) / 60 ))}" > "$dst/wall_clock.json"
+  .venv/bin/python -m herd.evaluation.wall_clock "$src" --name "$name" --out "$dst/wall_clock.json"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
 # the two evaluation seeds side by side, one core and one torch thread each: torch's default of one thread

@@ -445,9 +445,14 @@ def plot_curves(plans: Sequence[RunPlan], experiments: Sequence[str], out: Path,
     if not curves:
         notes.append("curves.png not written: no training logs for " + ", ".join(experiments))
         return notes
-    labelled = {f"{LABELS[e]} ({len(values)} seeds)": (grid, values) for e, (grid, values) in curves.items()}
+    labelled = {f"{LABELS[e]} ({seed_count(len(values))})": (grid, values) for e, (grid, values) in curves.items()}
     plot_mean_curves(labelled, out, "boxes per episode (training)")
     return notes
+
+
+def seed_count(n: int) -> str:
+    """'1 seed', '2 seeds': the curves' legend says how many training runs each line pools."""
+    return f"{n} seed" if n == 1 else f"{n} seeds"
 
 
 def videos_of(out_dir: Path) -> list[str]:
