@@ -15,7 +15,15 @@ from herd.evaluate import evaluate
 from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-SAM_RUNS = ("sam_small_empty_seed0", "sam_small_empty_seed1", "sam_small_columns_seed0")
+# a large-room episode takes about 90 s to replay here: those are `slow`, the small rooms test the same path
+SLOW = pytest.mark.slow
+SAM_RUNS = (
+    "sam_small_empty_seed0",
+    "sam_small_empty_seed1",
+    "sam_small_columns_seed0",
+    pytest.param("sam_large_columns_seed0", marks=SLOW),
+    pytest.param("sam_large_divider_seed0", marks=SLOW),
+)
 
 
 def _held_eval(run: Path) -> Path:
