@@ -23,6 +23,7 @@ SAM_RUNS = (
     "sam_small_columns_seed0",
     "sam_small_columns_seed1",
     pytest.param("sam_large_columns_seed0", marks=SLOW),
+    pytest.param("sam_large_columns_seed1", marks=SLOW),
     pytest.param("sam_large_divider_seed0", marks=SLOW),
 )
 
