@@ -15,7 +15,7 @@ from herd.evaluate import evaluate
 from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-# a large-room episode takes about 90 s to replay here: those are `slow`, the small rooms test the same path
+# a large-room episode takes up to about 90 s to replay here: those are `slow`, the small rooms test the same path
 SLOW = pytest.mark.slow
 SAM_RUNS = (
     "sam_small_empty_seed0",
