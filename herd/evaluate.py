@@ -281,6 +281,7 @@ def add_threads_option(parser: argparse.ArgumentParser) -> None:
 
 
 def use_threads(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Apply --threads before any model is built; a negative count is a usage error."""
     if args.threads < 0:
         parser.error(f"--threads must be >= 0 (0: torch's default), got {args.threads}")
     set_threads(args.threads)

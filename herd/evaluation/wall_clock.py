@@ -31,17 +31,18 @@ def speed_log(run_dir: Path) -> Path:
 def training_minutes(run_dir: Path) -> tuple[float, int]:
     """(minutes, last logged env step). A row whose step is not past the previous one (a leg resumed from an
     earlier checkpoint re-logs steps) is counted as one usual logging interval: that time was spent too."""
-    with open(speed_log(run_dir), newline="") as f:
+    log = speed_log(run_dir)
+    with open(log, newline="") as f:
         rows = [(int(float(step)), float(speed)) for step, speed in csv.reader(f)]
     if not rows:
-        raise ValueError(f"{speed_log(run_dir)} is empty")
+        raise ValueError(f"{log} is empty")
     gaps = [b[0] - a[0] for a, b in zip(rows[:-1], rows[1:], strict=True) if b[0] > a[0]]
     usual = statistics.median(gaps) if gaps else rows[0][0]
     seconds, previous = 0.0, 0
     for step, speed in rows:
         steps = step - previous if step > previous else usual
         if speed <= 0:
-            raise ValueError(f"{speed_log(run_dir)}: speed {speed} at step {step} is not positive")
+            raise ValueError(f"{log}: speed {speed} at step {step} is not positive")
         seconds += steps / speed
         previous = step
     return seconds / 60, max(step for step, _ in rows)

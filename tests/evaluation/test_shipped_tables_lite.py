@@ -15,17 +15,12 @@ from herd.evaluate import evaluate
 from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-# a large-room episode takes up to about 90 s to replay here: those are `slow`, the small rooms test the same path
-SLOW = pytest.mark.slow
-SAM_RUNS = (
-    "sam_small_empty_seed0",
-    "sam_small_empty_seed1",
-    "sam_small_columns_seed0",
-    "sam_small_columns_seed1",
-    pytest.param("sam_large_columns_seed0", marks=SLOW),
-    pytest.param("sam_large_columns_seed1", marks=SLOW),
-    pytest.param("sam_large_divider_seed0", marks=SLOW),
-)
+# every shipped SAM run; a large-room episode takes up to about 90 s to replay here, so those are `slow`
+# (the small rooms test the same path)
+SAM_RUNS = [
+    pytest.param(p.name, marks=pytest.mark.slow) if "_large_" in p.name else p.name
+    for p in sorted(RUNS.glob("sam_*_seed*"))
+]
 
 
 def _held_eval(run: Path) -> Path:
