@@ -19,7 +19,8 @@
 # copies each lite-20k run's best checkpoint (no replay buffer), logs and overrides here, records its
 # wall-clock (`herd.evaluation.wall_clock`: summed from its speed log, so every resumed leg counts,
 # periodic evaluations included), and writes the tables on
-# evaluation seeds 1 (the reference's) and 2 from the copies, with one GIF per environment and policy.
+# evaluation seeds 1 (the reference's) and 2 from the copies, with one GIF per environment and policy, and
+# targets.md (`herd.evaluation.targets`: where both stand against the targets).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs}
@@ -65,3 +66,5 @@ for env in small_empty small_columns large_columns large_divider; do
     .venv/bin/python -m herd.evaluation.side_by_side "$sam" "$herd" --labels SAM HeRD --out "$out/videos/${env}_sam_vs_herd.gif"
   fi
 done
+# where both tables stand against the targets, derived from their CSVs
+.venv/bin/python -m herd.evaluation.targets "$out"/tables_seed{1,2} --out "$out/targets.md"
