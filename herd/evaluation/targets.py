@@ -7,7 +7,8 @@ Each TABLES_DIR is a `python -m herd.tables` output (table1.csv, table2.csv; one
 Per environment it reports HeRD minus SAM in boxes and distance with two standard errors: over episodes
 (how sure the means are for these trained policies) and over training seeds (how sure they are for the
 method; only where both rows have at least 2 seeds), the metres driven per delivered box, HeRD against the
-paper's HeRD row, and, for Table II, how many pairs of methods order by distance as the paper's do.
+paper's HeRD row, and, for Table II, each ablation minus HeRD beside the paper's difference and how many
+pairs of methods order by distance as the paper's do.
 """
 
 from __future__ import annotations
@@ -221,7 +222,7 @@ def markdown(by_seed: dict[str, dict]) -> str:
 
 
 def label(tables_dir: Path) -> str:
-    """`eval seed N (folder)` from the folder's runs.json, else the folder."""
+    """`Eval seed N (folder)` from the folder's runs.json, else the folder."""
     record = Path(tables_dir) / "runs.json"
     if record.is_file():
         seed = json.loads(record.read_text()).get("eval_seed")
