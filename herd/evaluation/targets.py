@@ -126,13 +126,11 @@ def against_baseline(cells: dict, ours: str = "herd", baseline: str = "sam") -> 
 
 def distance_order_agreement(cells: dict, env: str, experiments: Sequence[str] = TABLE2) -> tuple[int, int, list]:
     """(agreeing, compared, disagreeing pairs): the pairs of methods with a row here whose order by mean
-    distance is the paper's (pairs the paper ties are not compared)."""
+    distance is the paper's (the paper's Table II has no ties in distance)."""
     present = [e for e in experiments if (e, env) in cells]
     agree, compared, wrong = 0, 0, []
     for x, y in itertools.combinations(present, 2):
         paper = PAPER[x][env][2] - PAPER[y][env][2]
-        if paper == 0:
-            continue
         compared += 1
         ours = cells[(x, env)].distance_mean - cells[(y, env)].distance_mean
         if (ours > 0) == (paper > 0) and ours != 0:
