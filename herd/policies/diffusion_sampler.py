@@ -93,6 +93,45 @@ class DiffusionSampler:
         self.scheduler = cls.from_config(self.training_scheduler.config, timestep_spacing=timestep_spacing)
         self.scheduler.set_timesteps(self.inference_steps)
         self.timesteps: list[int] = [int(t) for t in self.scheduler.timesteps]  # high to low
+        self._ddim = self._ddim_coefficients() if sampler == "ddim" and self.eta == 0 else None
+        self._loop = self._denoising_loop  # compile() swaps in a compiled copy
+
+    def _ddim_coefficients(self) -> list[tuple[torch.Tensor, ...]]:
+        """Per step, diffusers' DDIM (eta 0) numbers as float32 scalars, computed as its step() does:
+        (sqrt(a_t), sqrt(1 - a_t), sqrt(a_prev), sqrt(1 - a_prev)) of the cumulative alphas.
+
+        The loop then does DDIM's update with 4 tensor ops instead of a diffusers call of about 15 (at batch
+        1 that call cost as much as the U-Net); tests hold it to diffusers' step.
+        """
+        sch, out = self.scheduler, []
+        stride = sch.config.num_train_timesteps // sch.num_inference_steps
+        for t in self.timesteps:
+            a_t = sch.alphas_cumprod[t]
+            a_prev = sch.alphas_cumprod[t - stride] if t - stride >= 0 else sch.final_alpha_cumprod
+            out.append((a_t**0.5, (1 - a_t) ** 0.5, a_prev**0.5, (1 - a_prev - 0.0) ** 0.5))
+        return out
+
+    def compile(self) -> DiffusionSampler:
+        """torch.compile the denoising loop (ConditionalUnet1D with eta-0 DDIM only; else a no-op).
+
+        About 40 s to compile on first use (inductor caches it for later processes); then a batch-1 path
+        samples 2 to 3 times faster on CPU (experiments/train_speed). The numbers match the eager loop to
+        float tolerance, not bit for bit.
+        """
+        if self._ddim is not None and hasattr(self.model, "denoise"):
+            self._loop = torch.compile(self._denoising_loop, dynamic=False)
+        return self
+
+    def _denoising_loop(
+        self, x: torch.Tensor, film: torch.Tensor, start: torch.Tensor, goal: torch.Tensor
+    ) -> torch.Tensor:
+        """Every eta-0 DDIM step of the ConditionalUnet1D, endpoints inpainted before each model call."""
+        for i, (a_t, b_t, a_prev, b_prev) in enumerate(self._ddim):
+            x = torch.cat((start[:, None], x[:, 1:-1], goal[:, None]), dim=1)  # inpaint, out of place
+            eps = self.model.denoise(x, film[i])  # [B, T, 2]
+            x0 = ((x - b_t * eps) / a_t).clamp(-1.0, 1.0)
+            x = a_prev * x0 + b_prev * eps
+        return x
 
     @staticmethod
     def inpaint(x: torch.Tensor, start: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
@@ -125,6 +164,8 @@ class DiffusionSampler:
             # ConditionalUnet1D: the FiLM inputs of all S steps in one call (they do not depend on x)
             film = self.model.condition(steps.repeat_interleave(b), cond.repeat(len(steps), 1))  # [S*B, F, 1]
             film = film.view(len(steps), b, *film.shape[1:])  # [S, B, F, 1]
+            if self._ddim is not None:
+                return self.inpaint(self._loop(x, film, start, goal), start, goal)
 
             def predict(i: int, x: torch.Tensor) -> torch.Tensor:
                 return self.model.denoise(x, film[i])

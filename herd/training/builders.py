@@ -11,7 +11,7 @@ from tensordict.nn import TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.data.replay_buffers import RandomSampler
 from torchrl.envs import Compose, RewardSum, StepCounter, TransformedEnv
-from torchrl.modules import EGreedyModule
+from torchrl.modules import EGreedyModule, QValueActor
 
 from herd.envs import make_env, make_parallel_env
 from herd.models import make_qnet
@@ -80,17 +80,23 @@ def build_dqn(cfg: Any, net: torch.nn.Module) -> DoubleDQN:
     )
 
 
-def build_exploration(cfg: Any, dqn: DoubleDQN, device: torch.device) -> tuple[TensorDictSequential, EGreedyModule]:
+def build_exploration(cfg: Any, actor: QValueActor, device: torch.device) -> tuple[TensorDictSequential, EGreedyModule]:
     """(actor + epsilon-greedy, the epsilon module): epsilon anneals linearly after the warm-up."""
     t = cfg.trainer
-    return make_egreedy_policy(dqn.actor, t.eps_init, t.eps_end, t.eps_steps, device)
+    return make_egreedy_policy(actor, t.eps_init, t.eps_end, t.eps_steps, device)
 
 
-def build_buffer(cfg: Any) -> TensorDictReplayBuffer:
-    """Uniform ring buffer of uint8 maps (about 0.7 GB for the reference's 10,000 transitions)."""
+def build_buffer(cfg: Any, generator: torch.Generator | None = None) -> TensorDictReplayBuffer:
+    """Uniform ring buffer of uint8 maps (about 0.7 GB for the reference's 10,000 transitions).
+
+    `generator`: the sampler's own random stream (None: torch's global one, as the synchronous loop uses).
+    """
     t = cfg.trainer
     return TensorDictReplayBuffer(
-        storage=LazyTensorStorage(int(t.buffer_size)), sampler=RandomSampler(), batch_size=int(t.batch_size)
+        storage=LazyTensorStorage(int(t.buffer_size)),
+        sampler=RandomSampler(),
+        batch_size=int(t.batch_size),
+        generator=generator,
     )
 
 

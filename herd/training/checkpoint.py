@@ -90,9 +90,13 @@ def _flatten(cfg: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+# Keys added after checkpoints were first written, with the value the older runs trained with.
+LATER_KEYS = {"run.collector": "sync"}
+
+
 def config_differences(saved: dict, current: dict) -> list[str]:
     """Keys whose values differ, ignoring the ones that may change on resume."""
-    a, b = _flatten(saved), _flatten(current)
+    a, b = {**LATER_KEYS, **_flatten(saved)}, {**LATER_KEYS, **_flatten(current)}
     free = tuple(RESUME_FREE_KEYS)
     keys = sorted(k for k in set(a) | set(b) if not any(k == f or k.startswith(f + ".") for f in free))
     return [f"{k}: {a.get(k, '<missing>')!r} -> {b.get(k, '<missing>')!r}" for k in keys if a.get(k) != b.get(k)]

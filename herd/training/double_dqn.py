@@ -53,6 +53,19 @@ class DoubleDQN:
         return loss.detach()
 
 
+def compile_qnet(dqn: DoubleDQN) -> None:
+    """torch.compile the Q-network the loss calls (in place: the loss, actor and optimizer keep it).
+
+    On this 2-core CPU the lite update at batch 32 ran about 16 % faster compiled (experiments/train_speed);
+    the target network's parameters are swapped in as graph inputs, so it compiles once per input shape.
+    """
+    from herd.models.spatial_qnet import SpatialQNet
+
+    for module in dqn.actor.modules():
+        if isinstance(module, SpatialQNet):
+            module.compile()
+
+
 def make_double_dqn(
     net: nn.Module,
     gamma: float = 0.99,

@@ -20,9 +20,11 @@ improvement of its score is written to `checkpoints/best/`.
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +56,8 @@ from herd.training.checkpoint import (
     rng_state,
     set_rng_state,
 )
+from herd.training.double_dqn import compile_qnet
+from herd.training.overlap import LearnerProcess, copy_weights
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
 from herd.training.registry import check_policy_config
 from herd.training.run_logger import RunLogger
@@ -198,7 +202,12 @@ class DQNTrainer(RunLogger):
 
             self.net.load_state_dict(load_component("qnet", cfg.trainer.init_qnet).state_dict())
         self.dqn = build_dqn(cfg, self.net)
-        self.policy, self.egreedy = build_exploration(cfg, self.dqn, self.device)
+        # run.collector=overlap: the collector acts with its own copy of the Q-network (the learner thread
+        # changes self.net meanwhile), refreshed from self.net after each round of updates
+        self.overlapped = str(cfg.run.get("collector", "sync")) == "overlap"
+        self.act_net = copy.deepcopy(self.net) if self.overlapped else self.net
+        actor = make_qvalue_actor(self.act_net) if self.overlapped else self.dqn.actor
+        self.policy, self.egreedy = build_exploration(cfg, actor, self.device)
         # With a path low level the collector runs actor -> epsilon-greedy -> path policy, and uniform
         # warm-up pixels come from UniformWarmup before the path policy: the collector's own random frames
         # would draw random waypoints too. trainer.warmup=policy warms up with the epsilon-greedy actor.
@@ -207,7 +216,19 @@ class DQNTrainer(RunLogger):
         self.uniform_warmup = UniformWarmup() if uniform else None
         chain = [m for m in (self.uniform_warmup, self.low_level) if m is not None]
         self.collect_policy = TensorDictSequential(self.policy, *chain) if chain else self.policy
-        self.buffer = build_buffer(cfg)
+        # the overlapped learner samples from its own stream: the collector's thread draws from torch's global one
+        self.buffer_rng = torch.Generator().manual_seed(int(cfg.seed) + 1) if self.overlapped else None
+        self.buffer = build_buffer(cfg, self.buffer_rng)
+        # run.collector=overlap: the Double DQN updates run in this learner process (started on first use)
+        compiled = bool(cfg.run.get("compile", False))
+        learner_threads = int(cfg.run.get("learner_threads", 0)) or int(cfg.run.threads)
+        self.learner = LearnerProcess(self.dqn, self.buffer, learner_threads, compiled) if self.overlapped else None
+        if compiled and not self.overlapped:
+            compile_qnet(self.dqn)
+        if compiled and self.low_level is not None and int(cfg.run.num_envs) == 1:  # batch-1 paths: one graph
+            self._path_policy().sampler.compile()
+        self.step_callbacks: list[Callable[[int], None]] = []  # called with the frame count each loop iteration
+        self.env_callbacks: list[Callable[[Any], None]] = []  # called with the training env once it is built
         self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
         self.validator = None
         if int(cfg.run.eval_every) > 0:
@@ -240,6 +261,7 @@ class DQNTrainer(RunLogger):
             "rng": rng_state(),
             "episode_rng": self._episode_rng,
             **({"path_noise": self._path_policy().noise_state()} if self.low_level is not None else {}),
+            **({"buffer_rng": self.buffer_rng.get_state()} if self.buffer_rng is not None else {}),
         }
 
     def _router(self):
@@ -287,6 +309,8 @@ class DQNTrainer(RunLogger):
         self._rng_to_restore = state["rng"]  # applied once the collector exists (building it draws numbers)
         self._episode_rng = state.get("episode_rng")
         self._noise_to_restore = state.get("path_noise")  # applied once the collector exists (it probes the policy)
+        if self.buffer_rng is not None and "buffer_rng" in state:
+            self.buffer_rng.set_state(state["buffer_rng"])
         self.resumed_from = folder
 
     # --- training -----------------------------------------------------------------------------
@@ -324,6 +348,10 @@ class DQNTrainer(RunLogger):
             from herd.policies.hierarchical import bind_env
 
             bind_env(self.collect_policy, env)  # HeRD's router asks this env's worlds
+        for callback in self.env_callbacks:
+            callback(env)
+        if self.overlapped:
+            copy_weights(self.net, self.act_net)  # a resumed run acts with the checkpoint's weights
         collector = Collector(
             env,
             self.collect_policy,
@@ -362,14 +390,20 @@ class DQNTrainer(RunLogger):
                 self.frames += n
                 if self.uniform_warmup is not None:  # the next batch's actions: still the warm-up's?
                     self.uniform_warmup.active = self.frames < int(t.learning_starts)
+                if self.learner is not None:  # the previous round is done before the buffer grows
+                    losses += self._drain()
                 self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
                 done_eps = records.add(batch)
                 self.episodes += len(done_eps)
                 recent = (recent + done_eps)[-20:]
                 if self.frames > int(t.learning_starts):
                     self.egreedy.step(n)
-                    losses += self.learn(n * int(t.updates_per_step))
-                    collector.update_policy_weights_()
+                    if self.learner is not None:  # learns while the collector acts the next step
+                        self.learner.submit(n * int(t.updates_per_step))
+                        self.updates += n * int(t.updates_per_step)
+                    else:
+                        losses += self.learn(n * int(t.updates_per_step))
+                        collector.update_policy_weights_()
                 bar.update(n)
                 if self.frames >= next_log:
                     now = time.perf_counter()
@@ -389,22 +423,39 @@ class DQNTrainer(RunLogger):
                 boundary = not single or bool(flat["next", "done"][-1])
                 if boundary and single:
                     self._episode_rng = numpy_state(env.episode_rng_state())
-                if next_eval is not None and self.frames >= next_eval and boundary:
+                evaluate = next_eval is not None and self.frames >= next_eval and boundary
+                checkpoint = self.frames >= next_checkpoint and boundary
+                limit = float(r.max_wall_minutes)
+                stop = limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target
+                if self.learner is not None and (evaluate or checkpoint or stop):
+                    losses += self._drain()  # evaluate and save the learned weights; act with them, as a resume does
+                if evaluate:
                     postfix["val"] = f"{self.validate(logger):.2f}"
                     bar.set_postfix(postfix)
                     next_eval = (self.frames // every + 1) * every
-                if self.frames >= next_checkpoint and boundary:
+                if checkpoint:
                     self.save()
                     next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)
-                limit = float(r.max_wall_minutes)
-                if limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target:
+                for callback in self.step_callbacks:
+                    callback(self.frames)
+                if stop:
                     stopped_early = True
                     break
+            if self.learner is not None:
+                self._drain()
         finally:
+            if self.learner is not None:
+                self.learner.close()
             collector.shutdown()
             bar.close()
         self.save()
         return self.summary(finished=not stopped_early)
+
+    def _drain(self) -> list[float]:
+        """Wait for the learner's round in flight, then act with its weights; returns its losses."""
+        losses = self.learner.wait()
+        copy_weights(self.net, self.act_net)
+        return losses
 
     def validate(self, logger: Any | None = None) -> float:
         """One periodic evaluation: log it, write `best` if the score improved; returns its mean boxes."""

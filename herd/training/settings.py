@@ -17,6 +17,8 @@ from typing import Any, get_type_hints
 
 from omegaconf import DictConfig, OmegaConf
 
+COLLECTORS = ("sync", "overlap")  # run.collector (herd.training.overlap)
+
 
 class ConfigError(ValueError):
     """A config that cannot run: `python -m herd.train` prints it as one line, before any folder is made."""
@@ -53,8 +55,17 @@ class RunSettings:
     channels_last: bool  # CUDA only
     bf16: bool  # autocast the forward passes and the loss in bfloat16
     max_wall_minutes: float  # > 0: checkpoint and stop after this many minutes (resume by running again)
+    # sync: collect, then learn, on one thread; overlap: the learner on a second thread, one step behind
+    collector: str = "sync"
+    learner_threads: int = 0  # overlap: torch threads of the learner process (0: run.threads)
+    # torch.compile the Q-network's update and HeRD's diffusion sampler (one env); minutes to compile once
+    compile: bool = False
 
-    CHECKS = (positive("num_envs", "checkpoint_every", "log_every"), non_negative("threads", "eval_every"))
+    CHECKS = (
+        positive("num_envs", "checkpoint_every", "log_every"),
+        non_negative("threads", "eval_every", "learner_threads"),
+        lambda s: [] if s.collector in COLLECTORS else [f"collector must be one of {COLLECTORS}, got {s.collector!r}"],
+    )
 
 
 @dataclass
