@@ -20,7 +20,9 @@ eval:
   episodes: 20
   seed: 1  # the reference protocol: one RandomState(1) stream per layout, its first reset skipped
   videos: 1  # episodes per layout written to video (0: none): GIFs in the eval folder
-  log_videos: true  # also send them to the run's logger (TorchRL VideoRecorder; wandb/TensorBoard need moviepy)
+  # also send them to the run's logger (TorchRL VideoRecorder; wandb/TensorBoard need moviepy); off by default:
+  # the CSV logger stores each as raw uint8 tensors (about 50 MB), while the GIFs are in eval/*/videos/
+  log_videos: false
   baselines: []  # also evaluate these on the same seeds: random
   overwrite: false  # a re-run shows the results already in eval/step_XXXXXXXX/ (true: evaluates again)
 

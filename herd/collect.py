@@ -148,7 +148,7 @@ def collect(
     The dataset is opened (and checked) before anything is built, so a bad `out` costs nothing.
     KeyboardInterrupt stops the collection with what was committed kept; the result then says so.
     """
-    from tqdm import tqdm
+    from herd.progress import ProgressBar
 
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
@@ -203,7 +203,7 @@ def collect(
         kept, resets, interrupted = 0, 0, False
         info_sums: dict[str, list[float]] = {}
         world_seed, drives_here = None, 0
-        bar = tqdm(range(episodes), desc="collect", unit="drive", disable=not progress, dynamic_ncols=True)
+        bar = ProgressBar(range(episodes), desc="collect", unit="drive", disable=not progress, dynamic_ncols=True)
         try:
             for _ in bar:
                 if world_seed is None or _episode_over(world) or (drives_per_reset and drives_here >= drives_per_reset):

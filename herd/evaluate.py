@@ -21,11 +21,11 @@ from typing import Any
 
 import yaml
 from omegaconf import OmegaConf
-from tqdm import tqdm
 
 from herd.envs import LAYOUTS, resolve_env_config
 from herd.evaluation.episodes import Policy, run_episodes, table, write_results
 from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, policy_type_of
+from herd.progress import ProgressBar
 from herd.training.builders import set_threads
 from herd.training.checkpoint import CheckpointError, resolve_checkpoint
 from herd.world.config import WorldConfig
@@ -139,7 +139,7 @@ class Evaluation:
         env_cfg = OmegaConf.create(self.config)
         total = len(self.policies) * len(self.layouts) * self.episodes
         rows = []
-        with tqdm(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar:
+        with ProgressBar(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar:
             for name, policy in self.policies.items():
                 for layout in self.layouts:
                     bar.set_postfix(policy=name, layout=layout)

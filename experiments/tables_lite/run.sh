@@ -33,9 +33,10 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   name=$(basename "$(dirname "$src")")_$(basename "$src" | sed -n 's/.*env=\([a-z_]*\).*/\1_/p')seed$(basename "$src" | sed 's/.*seed=\([0-9]*\).*/\1/')
   dst="$out/runs/$name"
   # a copy of this same checkpoint keeps its evaluations (herd.tables reuses them); another one starts clean
-  if ! cmp -s "$src/checkpoints/best/state.pt" "$dst/checkpoints/best/state.pt"; then rm -rf "$dst"; fi
+  if ! cmp -s "$src/checkpoints/best/score.json" "$dst/checkpoints/best/score.json"; then rm -rf "$dst"; fi
   rm -rf "$dst/logs"; mkdir -p "$dst/checkpoints/best"
   cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
+  .venv/bin/python -m herd.training.ship "$dst/checkpoints/best"  # what evaluation reads, no optimizer or RNG
   cp -r "$src/logs" "$dst/logs"
   rm -rf "$dst/logs/"*/videos  # the CSV logger's raw video tensors (50 MB each); the GIFs are in eval/
   cp "$src/.hydra/overrides.yaml" "$dst/overrides.yaml"

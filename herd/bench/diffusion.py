@@ -70,11 +70,13 @@ def bench(
     device: str = "cpu",
     net_kw: dict | None = None,
     seed: int = 0,
+    compile_loop: bool = False,
 ) -> dict:
     """Time `iters` sample calls and `train_iters` (default `iters`) training steps; returns the JSON record.
 
     `inference_steps` defaults to 15 for ddim and 100 (every training step) for ddpm. `train_iters=0`
-    skips the training step (train_step_ms is then null).
+    skips the training step (train_step_ms is then null). `compile_loop`: DiffusionSampler.compile() first
+    (run.compile), its compile time not counted.
     """
     steps = inference_steps if inference_steps is not None else (15 if sampler == "ddim" else 100)
     train_iters = iters if train_iters is None else train_iters
@@ -85,6 +87,8 @@ def bench(
     dev = torch.device(device)
     net = make_unet(preset, **(net_kw or {})).to(dev)
     ds = DiffusionSampler(net, sampler=sampler, inference_steps=steps)
+    if compile_loop:
+        ds.compile()
     g = torch.Generator(dev).manual_seed(seed)
     cond = torch.rand(batch_size, COND_DIM, generator=g, device=dev) * 2 - 1  # [B, 26] in the normalised range
     start, goal = cond[:, :2].clone(), cond[:, -2:].clone()  # [B, 2]
@@ -129,6 +133,7 @@ def bench(
         "train_iters": train_iters,
         "threads": torch.get_num_threads(),
         "device": str(dev) if dev.type == "cpu" else torch.cuda.get_device_name(dev),
+        "compile": compile_loop,
         "torch": torch.__version__,
     }
 
@@ -148,6 +153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     kw_help = "network kwargs as JSON over the preset, e.g. '{\"down_dims\": [32, 64]}'"
     ap.add_argument("--net-kw", type=json.loads, default=None, help=kw_help)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--compile", action="store_true", help="torch.compile the sampling loop (run.compile)")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
     if args.threads is not None:
@@ -167,6 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.device,
             args.net_kw,
             args.seed,
+            args.compile,
         )
     except ValueError as e:
         ap.error(str(e))

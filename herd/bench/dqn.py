@@ -21,7 +21,7 @@ from tensordict import TensorDict
 
 from herd.models import QNETS, make_qnet
 from herd.models.flops import count_flops, count_params
-from herd.training.double_dqn import make_double_dqn, random_batch
+from herd.training.double_dqn import compile_qnet, make_double_dqn, random_batch
 
 
 def _sync(device: torch.device) -> None:
@@ -44,8 +44,11 @@ def bench(
     bf16: bool = False,
     net_kw: dict | None = None,
     seed: int = 0,
+    compile_net: bool = False,
 ) -> dict:
-    """Time `iters` full updates and `act_iters` greedy actions; returns the JSON record."""
+    """Time `iters` full updates and `act_iters` greedy actions; returns the JSON record.
+
+    `compile_net`: torch.compile the Q-network first (run.compile); its compile time is not counted."""
     if iters < 1 or warmup < 0 or act_iters < 1 or batch_size < 1:
         got = f"iters={iters}, act_iters={act_iters}, batch_size={batch_size}, warmup={warmup}"
         raise ValueError(f"need iters, act_iters, batch_size >= 1 and warmup >= 0, got {got}")
@@ -54,6 +57,8 @@ def bench(
     net = make_qnet(qnet, **(net_kw or {}))
     params, flops = count_params(net), count_flops(net, batch_size=1)
     dqn = make_double_dqn(net.to(dev), amp_dtype=torch.bfloat16 if bf16 else None)
+    if compile_net:
+        compile_qnet(dqn)
     batch = random_batch(batch_size, torch.Generator().manual_seed(seed)).to(dev)
     amp = torch.autocast(dev.type, dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
 
@@ -94,6 +99,7 @@ def bench(
         "threads": torch.get_num_threads(),
         "device": str(dev) if dev.type == "cpu" else torch.cuda.get_device_name(dev),
         "bf16": bf16,
+        "compile": compile_net,
         "torch": torch.__version__,
     }
 
@@ -111,6 +117,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     kw_help = "network kwargs as JSON, e.g. '{\"stem\": 4}'"
     ap.add_argument("--net-kw", type=json.loads, default=None, help=kw_help)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--compile", action="store_true", help="torch.compile the Q-network (run.compile)")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
     if args.threads is not None:
@@ -127,6 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.bf16,
         args.net_kw,
         args.seed,
+        args.compile,
     )
     if args.json:
         print(json.dumps(rec), flush=True)

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 import yaml
-from tqdm import tqdm
 
+from herd.progress import ProgressBar
 from herd.world.config import NUM_ACTIONS, WorldConfig
 from herd.world.layout import LAYOUT_NAMES
 from herd.world.observation import _SEG_LUT, SEG_BOX, SEG_FLOOR, SEG_OBSTACLE, SEG_RECEPTACLE, SEG_ROBOT
@@ -126,7 +126,7 @@ def measure(
     per_seed = {g: {k: [] for k in ks} for g, ks in names.items()}
     episodes_ended = 0
     start = time.perf_counter()
-    for seed in tqdm(seeds, desc=layout, unit="seed", disable=not progress, file=sys.stderr, leave=False):
+    for seed in ProgressBar(seeds, desc=layout, unit="seed", disable=not progress, file=sys.stderr, leave=False):
         world = BoxDeliveryWorld(config, seed=seed)
         rows: dict[str, list[dict[str, float]]] = {g: [] for g in names}
         rows["reset_obs"].append(obs_stats(world.reset()["observation"]))

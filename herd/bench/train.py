@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from herd.bench.cli import add_threads_argument, print_record
@@ -64,15 +64,22 @@ def bench(overrides: Sequence[str], steps: int = 200, warmup: int = 100, skip: i
     cfg.trainer.batch_size = min(int(cfg.trainer.batch_size), warmup)  # a sample needs that many transitions
     profile = StepProfile()
     with tempfile.TemporaryDirectory(prefix="herd-bench-train-") as run_dir, DQNTrainer(cfg, run_dir) as trainer:
-        trainer.env_callbacks.append(lambda env: attach(profile, trainer, env))
-        trainer.step_callbacks.append(step_window(profile, warmup + skip, warmup + skip + steps))
         counted: list[int] = []  # the update count where the window opens
+        window = step_window(profile, warmup + skip, warmup + skip + steps)
 
-        def count(frames: int) -> None:
+        def on_step(frames: int) -> None:
             if frames == warmup + skip:
                 counted.append(trainer.updates)
+            window(frames)
 
-        trainer.step_callbacks.insert(0, count)
+        def on_env(env: object) -> None:
+            attach(profile, trainer, env)
+
+        if hasattr(trainer, "step_callbacks"):
+            trainer.env_callbacks.append(on_env)
+            trainer.step_callbacks.append(on_step)
+        else:
+            _hook_landed_loop(trainer, on_env, on_step)
         trainer.run()
         updates = trainer.updates - counted[0]
     record = profile.report(steps, updates)
@@ -81,12 +88,32 @@ def bench(overrides: Sequence[str], steps: int = 200, warmup: int = 100, skip: i
         "overrides": list(overrides),
         "experiment": str(cfg.name),
         "layout": str(cfg.env.layout),
-        "collector": str(cfg.run.collector),
+        "collector": str(cfg.run.get("collector", "sync")),
         "threads": threads,
         "warmup": warmup,
         "skip": skip,
         **record,
     }
+
+
+def _hook_landed_loop(trainer: object, on_env: Callable, on_step: Callable) -> None:
+    """The landed loop (commit e3a6fb3, the baseline of experiments/train_speed) has no callbacks: reach
+    the same two points through its module's build_env and its (disabled) progress bar's update."""
+    import herd.training.dqn_trainer as module
+
+    build_env, bar = module.build_env, module.tqdm
+
+    def built(*args: object, **kwargs: object) -> object:
+        env = build_env(*args, **kwargs)
+        on_env(env)
+        return env
+
+    class Bar(bar):
+        def update(self, n: int = 1) -> None:
+            super().update(n)
+            on_step(trainer.frames)
+
+    module.build_env, module.tqdm = built, Bar
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -28,8 +28,8 @@ import torch
 import torch.nn.functional as F
 from omegaconf import OmegaConf
 from torch import nn
-from tqdm import tqdm
 
+from herd.progress import ProgressBar
 from herd.training.builders import resolve_device, set_threads
 from herd.training.checkpoint import Checkpointer, load_checkpoint, rng_state, set_rng_state
 from herd.training.registry import check_policy_config
@@ -325,7 +325,7 @@ class DiffusionTrainer(RunLogger):
         every, limit = int(r.eval_every), float(r.max_wall_minutes)
         if every and self.val_data is None:
             _log.warning("no validation demonstrations (trainer.val_fraction=0 or a single demo): no val loss, no best")
-        bar = tqdm(total=target, initial=self.steps, disable=not r.progress_bar, unit="step", dynamic_ncols=True)
+        bar = ProgressBar(total=target, initial=self.steps, disable=not r.progress_bar, unit="step", dynamic_ncols=True)
         started = last_time = time.perf_counter()
         last_steps, losses, postfix = self.steps, [], {}
         stopped_early = False

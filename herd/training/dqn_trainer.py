@@ -35,9 +35,9 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torch import nn
 from torchrl.collectors import Collector
-from tqdm import tqdm
 
 from herd.policies.q_actor import make_qvalue_actor
+from herd.progress import ProgressBar
 from herd.training.builders import (
     BUFFER_KEYS,
     build_buffer,
@@ -372,7 +372,9 @@ class DQNTrainer(RunLogger):
             self._noise_to_restore = None
         logger = self.logger
         records = EpisodeRecords(int(r.num_envs))
-        bar = tqdm(total=target, initial=self.frames, disable=not r.progress_bar, unit="step", dynamic_ncols=True)
+        bar = ProgressBar(
+            total=target, initial=self.frames, disable=not r.progress_bar, unit="step", dynamic_ncols=True
+        )
         started = last_log_time = time.perf_counter()
         last_log_frames, last_log_updates = self.frames, self.updates
         next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)

@@ -109,12 +109,13 @@ def attach(profile: StepProfile, trainer: Any, env: Any) -> None:
     for method in ("_step", "_reset"):  # physics, rewards and the observation
         profile.wrap_method(base, method, "world")
     profile.wrap_method(trainer.buffer, "extend", "buffer")
-    if trainer.learner is None:
+    learner = getattr(trainer, "learner", None)  # (the landed loop of e3a6fb3 has none)
+    if learner is None:
         profile.wrap_method(trainer.buffer, "sample", "buffer")
         profile.wrap_method(trainer.dqn, "update", "update")
     else:  # the updates run in the learner process; the loop draws their indices and waits for them
-        profile.side_clocks["update"] = lambda: trainer.learner.seconds
-        profile.wrap_method(trainer.learner, "submit", "buffer")
+        profile.side_clocks["update"] = lambda: learner.seconds
+        profile.wrap_method(learner, "submit", "buffer")
         profile.wrap_method(trainer, "_drain", "learner_wait")
 
 

@@ -4,7 +4,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from herd.evaluation.side_by_side import GAP, LABEL_HEIGHT, side_by_side
+from herd.evaluation.side_by_side import GAP, LABEL_HEIGHT, shrink, side_by_side
 from herd.world.render import VideoWriter
 
 
@@ -33,3 +33,15 @@ def test_bad_input_is_named(tmp_path):
         side_by_side([a, tmp_path / "missing.gif"], ["x", "y"], tmp_path / "o.gif")
     with pytest.raises(ValueError, match="1 labels for 2"):
         side_by_side([a, a], ["x"], tmp_path / "o.gif")
+
+
+def test_shrink_fits_a_gif_in_its_budget_and_keeps_the_episode(tmp_path):
+    rng = np.random.default_rng(0)
+    path = tmp_path / "noisy.gif"  # noise compresses badly: about 1.4 MB as written
+    with VideoWriter(path, fps=4) as writer:
+        for _ in range(120):
+            writer.append(rng.integers(0, 256, (110, 110, 3), dtype=np.uint8))
+    assert path.stat().st_size > 500_000
+    shrink(path, max_bytes=200_000)
+    frames = iio.imread(path, index=None)
+    assert path.stat().st_size <= 200_000 and len(frames) >= 15

@@ -171,3 +171,47 @@ def test_precomputed_film_path_equals_plain_forward(net, kind):
     a = s_fast.sample(cond, start, goal, torch.Generator().manual_seed(3))
     b = s_plain.sample(cond, start, goal, torch.Generator().manual_seed(3))
     assert torch.allclose(a, b, atol=1e-5)
+
+
+@pytest.mark.parametrize("steps,spacing", [(15, "leading"), (4, "trailing"), (7, "linspace")])
+def test_eta0_ddim_loop_equals_diffusers_step_bit_for_bit(net, steps, spacing):
+    """The 4-op DDIM update (eta 0) against diffusers' DDIMScheduler.step on the same noise."""
+    cond, start, goal = _inputs()
+    fast = DiffusionSampler(net, inference_steps=steps, timestep_spacing=spacing)
+    reference = DiffusionSampler(net, inference_steps=steps, timestep_spacing=spacing)
+    reference._ddim = None  # diffusers' step, as before the fast loop
+    a = fast.sample(cond, start, goal, torch.Generator().manual_seed(5))
+    b = reference.sample(cond, start, goal, torch.Generator().manual_seed(5))
+    assert torch.equal(a, b)
+
+
+def test_the_fast_loop_inpaints_before_every_denoise(net):
+    cond, start, goal = _inputs()
+    sampler = DiffusionSampler(net, inference_steps=5)
+    seen, denoise = [], net.denoise
+
+    def spy(sample, film):
+        seen.append(sample.clone())
+        return denoise(sample, film)
+
+    net.denoise = spy
+    try:
+        sampler.sample(cond, start, goal, torch.Generator().manual_seed(0))
+    finally:
+        del net.denoise
+    assert len(seen) == 5
+    for s in seen:
+        assert torch.equal(s[:, 0], start) and torch.equal(s[:, -1], goal)
+
+
+def test_the_compiled_loop_matches_the_eager_one_to_float_tolerance():
+    torch.manual_seed(0)
+    small = ConditionalUnet1D(**TINY).eval()
+    cond, start, goal = _inputs(b=1)
+    eager = DiffusionSampler(small, inference_steps=3)
+    compiled = DiffusionSampler(small, inference_steps=3).compile()
+    assert compiled._loop is not compiled._denoising_loop
+    a = eager.sample(cond, start, goal, torch.Generator().manual_seed(2))
+    b = compiled.sample(cond, start, goal, torch.Generator().manual_seed(2))
+    assert torch.allclose(a, b, atol=1e-5) and torch.equal(b[:, 0], start) and torch.equal(b[:, -1], goal)
+    assert DiffusionSampler(small, sampler="ddpm", inference_steps=3).compile()._loop.__name__ == "_denoising_loop"

@@ -1,0 +1,34 @@
+"""The repository ships code, slim checkpoints and small figures: tracked experiments/ stays in budget."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXPERIMENTS_BUDGET = 20_000_000  # bytes of tracked files under experiments/
+GIF_BUDGET = 1_100_000  # one figure GIF (reduced size and frame rate)
+CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.training.ship: no optimizer, target net or buffer)
+
+
+def _tracked(under: str) -> list[Path]:
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    out = subprocess.run(["git", "ls-files", "-z", under], cwd=ROOT, capture_output=True, check=True)
+    return [ROOT / name for name in out.stdout.decode().split("\0") if name and (ROOT / name).is_file()]
+
+
+def test_tracked_experiments_stay_within_the_budget():
+    files = _tracked("experiments")
+    total = sum(p.stat().st_size for p in files)
+    biggest = sorted(files, key=lambda p: p.stat().st_size)[-3:]
+    assert total <= EXPERIMENTS_BUDGET, f"{total / 1e6:.1f} MB tracked; biggest: {[str(p) for p in biggest]}"
+
+
+def test_every_tracked_gif_and_checkpoint_is_small():
+    files = _tracked("experiments")
+    big_gifs = [str(p) for p in files if p.suffix == ".gif" and p.stat().st_size > GIF_BUDGET]
+    big_states = [str(p) for p in files if p.name == "state.pt" and p.stat().st_size > CHECKPOINT_BUDGET]
+    assert not big_gifs, f"GIFs over {GIF_BUDGET / 1e6} MB (shrink with herd.evaluation.side_by_side): {big_gifs}"
+    assert not big_states, f"checkpoints not slimmed (python -m herd.training.ship FOLDER): {big_states}"
