@@ -29,7 +29,7 @@ def main(path: str) -> None:
     parts = ("update_ms", "act_ms", "low_level_ms", "world_ms", "buffer_ms", "learner_wait_ms", "other_ms")
     print("| experiment | tree | collector | threads | compile | env steps/s | vs landed best | step ms | "
           + " | ".join(p[:-3] for p in parts) + " |")
-    print("|" + "---|" * (9 + len(parts)))
+    print("|" + "---|" * (8 + len(parts)))
     for exp in ("sam", "herd"):
         keys = [k for k in groups if k[0] == "train" and k[1] == exp]
         landed = [med(groups[k], "env_steps_per_s") for k in keys if k[2] == "landed"]
