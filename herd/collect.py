@@ -63,8 +63,8 @@ DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {"scripted": _scripted, 
 
 
 def default_goal_source(world_cfg: Any, checkpoint: str | None, epsilon: float, rng: np.random.Generator) -> GoalSource:
-    """herd.data.goals.make_goal_source (imported when used: it loads the Q policy's modules)."""
-    from herd.data.goals import make_goal_source
+    """herd.policies.goal_source.make_goal_source (imported when used: it loads the Q policy's modules)."""
+    from herd.policies.goal_source import make_goal_source
 
     return make_goal_source(world_cfg, checkpoint, epsilon, rng)
 
@@ -148,7 +148,7 @@ def collect(
     The dataset is opened (and checked) before anything is built, so a bad `out` costs nothing.
     KeyboardInterrupt stops the collection with what was committed kept; the result then says so.
     """
-    from herd.progress import ProgressBar
+    from herd.io.progress import ProgressBar
 
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")

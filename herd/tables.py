@@ -10,9 +10,9 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from herd.evaluate import add_threads_option, use_threads
 from herd.evaluation.paper_tables import ENVIRONMENTS, EXPERIMENTS, PROG, TablesError, make_tables
 from herd.evaluation.paper_tables import __doc__ as TABLES_DOC
+from herd.io.threads import add_threads_option, set_threads
 
 
 def _names(text: str, allowed: Sequence[str], option: str, parser: argparse.ArgumentParser) -> list[str]:
@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     add_threads_option(parser)
     args = parser.parse_args(argv)
-    use_threads(parser, args)
+    set_threads(args.threads)
     if args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos < 0:

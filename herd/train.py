@@ -48,7 +48,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
 
 
 def _train_and_evaluate(trainer, cfg: DictConfig, run_dir: Path) -> dict:
-    from herd.training.checkpoint import Checkpointer
+    from herd.io.checkpoint import Checkpointer
 
     if trainer.resumed_from is not None:
         print(f"resuming from {trainer.resumed_from} (step {trainer.frames})")
@@ -80,9 +80,9 @@ def _final_evaluation(
     A re-run finds that folder complete and shows the stored results instead of overwriting them
     (`eval.overwrite=true` evaluates again); only new results are logged.
     """
-    from herd.evaluate import default_out_dir, held_results, prepare
     from herd.evaluation.episodes import table
-    from herd.training.checkpoint import resolve_checkpoint
+    from herd.evaluation.plan import default_out_dir, held_results, prepare
+    from herd.io.checkpoint import resolve_checkpoint
 
     ev = cfg.eval
     folder = resolve_checkpoint(checkpoint)
@@ -144,7 +144,7 @@ def check_before_start(cfg: DictConfig) -> None:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> dict:
-    from herd.training.checkpoint import CheckpointError
+    from herd.io.checkpoint import CheckpointError
     from herd.training.settings import ConfigError
 
     try:

@@ -36,7 +36,7 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   if ! cmp -s "$src/checkpoints/best/score.json" "$dst/checkpoints/best/score.json"; then rm -rf "$dst"; fi
   rm -rf "$dst/logs"; mkdir -p "$dst/checkpoints/best"
   cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
-  .venv/bin/python -m herd.training.ship "$dst/checkpoints/best"  # what evaluation reads, no optimizer or RNG
+  .venv/bin/python -m herd.io.ship "$dst/checkpoints/best"  # what evaluation reads, no optimizer or RNG
   cp -r "$src/logs" "$dst/logs"
   rm -rf "$dst/logs/"*/videos  # the CSV logger's raw video tensors (50 MB each); the GIFs are in eval/
   cp "$src/.hydra/overrides.yaml" "$dst/overrides.yaml"

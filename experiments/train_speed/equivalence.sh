@@ -29,7 +29,7 @@ case "${1:-}" in
       dst="$out/${mode}_seed$seed"
       mkdir -p "$dst/checkpoints/best"
       cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
-      $py -m herd.training.ship "$dst/checkpoints/best"
+      $py -m herd.io.ship "$dst/checkpoints/best"
       rm -rf "$dst/logs"; cp -r "$src/logs" "$dst/logs"
       for eseed in 1 2; do
         $py -m herd.evaluate "$dst/checkpoints/best" --episodes 20 --seed $eseed --videos 0 --threads 1 \

@@ -12,6 +12,7 @@ landed=${LANDED:-/tmp/herd-landed}
 if [ ! -d "$landed" ]; then git worktree add -f "$landed" e3a6fb3 >/dev/null; fi
 # the landed tree gets this tree's benchmark harness only (it has no herd.bench.train), nothing else
 cp herd/bench/train.py herd/bench/cli.py "$landed/herd/bench/"
+mkdir -p "$landed/herd/io" && cp herd/io/__init__.py herd/io/threads.py "$landed/herd/io/"  # its --threads
 cp herd/training/step_profile.py "$landed/herd/training/"
 lscpu | grep -E "Model name|^CPU\(s\)|Flags" > "$out/machine.txt"
 D=policy.checkpoints.diffusion=$PWD/experiments/diffusion_paths/checkpoint_best

@@ -1,20 +1,12 @@
-"""What the benchmark CLIs share: the --threads option and the report (one JSON line or a readable one)."""
+"""What the benchmark CLIs share: the report, one JSON line or a readable one (--threads: herd.io.threads)."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
 from collections.abc import Sequence
 from typing import Any
-
-
-def add_threads_argument(parser: argparse.ArgumentParser, default: int = 1) -> None:
-    """--threads: torch's intra-op threads for the benchmark (0: torch's default, one per core)."""
-    parser.add_argument(
-        "--threads", type=int, default=default, help=f"torch CPU threads (default {default}; 0: one per core)"
-    )
 
 
 def machine() -> dict[str, Any]:

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from herd.data.goals import make_goal_source
 from herd.data.recording import MAX_POINTS, MIN_POINTS, RECORD_SPACING
 from herd.data.scripted_demonstrator import DriveWatch, ScriptedDemonstrator
+from herd.policies.goal_source import make_goal_source
 from herd.world.recorder import MotionRecorder
 from herd.world.world import BoxDeliveryWorld
 

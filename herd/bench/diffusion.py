@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 import torch
 from torch import nn
 
+from herd.io.threads import add_threads_option, set_threads
 from herd.models import UNET_PRESETS, make_unet
 from herd.policies.diffusion_sampler import SAMPLERS, DiffusionSampler
 
@@ -148,7 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--iters", type=int, default=20)
     ap.add_argument("--train-iters", type=int, default=None, help="default: --iters; 0 skips the training step")
     ap.add_argument("--warmup", type=int, default=3)
-    ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
+    add_threads_option(ap)
     ap.add_argument("--device", default="cpu", help="cpu or cuda")
     kw_help = "network kwargs as JSON over the preset, e.g. '{\"down_dims\": [32, 64]}'"
     ap.add_argument("--net-kw", type=json.loads, default=None, help=kw_help)
@@ -156,10 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--compile", action="store_true", help="torch.compile the sampling loop (run.compile)")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
-    if args.threads is not None:
-        if args.threads < 1:
-            ap.error(f"--threads must be >= 1, got {args.threads}")
-        torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     try:
         rec = bench(
             args.preset,

@@ -29,9 +29,9 @@ import torch
 
 from herd.bench.demonstrator import REACH, WORLD, _to_image, shortest_drive
 from herd.data.dataset import DemoDataset
-from herd.data.goals import make_goal_source
 from herd.policies.diffusion_path import DiffusionPathPolicy, episode_seed
 from herd.policies.diffusion_sampler import sample_waypoints
+from herd.policies.goal_source import make_goal_source
 from herd.world.feasibility import feasible_path
 from herd.world.world import BoxDeliveryWorld
 

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import torch
 from tensordict import TensorDict
 
+from herd.io.threads import add_threads_option, set_threads
 from herd.models import QNETS, make_qnet
 from herd.models.flops import count_flops, count_params
 from herd.training.double_dqn import compile_qnet, make_double_dqn, random_batch
@@ -111,7 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--iters", type=int, default=20)
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--act-iters", type=int, default=50)
-    ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
+    add_threads_option(ap)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--bf16", action="store_true", help="bf16 autocast around the forward passes")
     kw_help = "network kwargs as JSON, e.g. '{\"stem\": 4}'"
@@ -120,10 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--compile", action="store_true", help="torch.compile the Q-network (run.compile)")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
-    if args.threads is not None:
-        if args.threads < 1:
-            ap.error(f"--threads must be >= 1, got {args.threads}")
-        torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     rec = bench(
         args.qnet,
         args.batch_size,

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from herd.progress import ProgressBar
+from herd.io.progress import ProgressBar
 from herd.world.config import NUM_ACTIONS, WorldConfig
 from herd.world.layout import LAYOUT_NAMES
 from herd.world.observation import _SEG_LUT, SEG_BOX, SEG_FLOOR, SEG_OBSTACLE, SEG_RECEPTACLE, SEG_ROBOT

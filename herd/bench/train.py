@@ -22,7 +22,8 @@ import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from herd.bench.cli import add_threads_argument, print_record
+from herd.bench.cli import print_record
+from herd.io.threads import add_threads_option as add_threads_argument
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 EXAMPLES = """examples:

@@ -2,8 +2,8 @@
 
 The reference collected its demonstrations towards goals picked by the trained HeRD high-level policy with
 epsilon 0.1: the policy picks a pixel of its robot-centric map and the goal is the last shortest-path
-waypoint for it (the pixel's point, clipped to the room). With a checkpoint, that is what this module
-does. Without one, goals are drawn to look like a trained policy's: every goal is a pixel of the same
+waypoint for it (the pixel's point, clipped to the room); with a checkpoint, herd.policies.goal_source
+does that. Without one, goals are drawn to look like a trained policy's: every goal is a pixel of the same
 map (so quantised and clipped exactly as a policy's), and the mix is
 
 - `push` (50 %): just beyond a box on its way to the receptacle (0.4 to 1.5 m past its centre along its
@@ -20,7 +20,6 @@ goals make drives of fewer than 3 points, which the reference's drop rule discar
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable
 from typing import Any
@@ -38,66 +37,6 @@ NEAR_BOX_SCALE = 2.0  # m: box choice weight exp(-distance / scale)
 MIN_GOAL_DISTANCE = 1.0  # m from the robot
 MAX_OFF_FREE = 0.5  # m from the goal to the nearest free cell
 ATTEMPTS = 50
-
-
-def make_goal_source(
-    world_cfg: Any, checkpoint: str | None, epsilon: float, rng: np.random.Generator
-) -> Callable[[BoxDeliveryWorld], np.ndarray]:
-    """goal = source(world): the checkpoint's epsilon-greedy spatial Q policy, or heuristic goals.
-
-    `world_cfg` is the collection's world config; a checkpoint's policy is used as trained, whatever
-    room it was trained in (the reference used the HeRD policy of the large rooms in large_empty).
-    """
-    if not 0.0 <= epsilon <= 1.0:
-        raise ValueError(f"epsilon must lie in [0, 1], got {epsilon!r}")
-    if checkpoint:
-        return PolicyGoals(checkpoint, epsilon, rng)
-    return HeuristicGoals(epsilon, rng)
-
-
-def _checkpoint_policy(path: str) -> tuple[Any, dict]:
-    """(acting module that writes `action`, config) of a checkpoint, with whichever loader this tree has:
-    herd.policies.load_policy (the policy registry), else a checkpoint_policy in herd.policies or
-    herd.evaluate (the loader before the registry)."""
-    try:
-        from herd.policies import load_policy
-    except ImportError:
-        pass
-    else:
-        loaded = load_policy(path)
-        return loaded.module, loaded.config
-    for module in ("herd.policies", "herd.evaluate"):
-        loader = getattr(importlib.import_module(module), "checkpoint_policy", None)
-        if loader is not None:
-            from herd.training.checkpoint import resolve_checkpoint
-
-            return loader(resolve_checkpoint(path))
-    raise ImportError("no checkpoint loader: neither herd.policies.load_policy nor a checkpoint_policy exists")
-
-
-class PolicyGoals:
-    """The goal of a trained spatial Q policy, epsilon-greedy (reference §11: epsilon 0.1)."""
-
-    def __init__(self, checkpoint: str, epsilon: float, rng: np.random.Generator) -> None:
-        self.actor, self.config = _checkpoint_policy(checkpoint)
-        self.checkpoint = str(checkpoint)
-        self.epsilon, self.rng = epsilon, rng
-        self.last_action: int | None = None
-        self.last_kind: str | None = None  # "policy" or "epsilon", for measurements
-
-    def __call__(self, world: BoxDeliveryWorld) -> np.ndarray:
-        self.last_kind = "epsilon" if self.rng.random() < self.epsilon else "policy"
-        if self.last_kind == "epsilon":
-            action = int(self.rng.integers(NUM_ACTIONS))
-        else:
-            import torch
-            from tensordict import TensorDict
-
-            obs = torch.from_numpy(world.observe()["observation"])
-            with torch.no_grad():
-                action = int(self.actor(TensorDict({"observation": obs}, batch_size=[]))["action"])
-        self.last_action = action
-        return world.action_path(action)[-1].copy()  # the last shortest-path waypoint of the pixel
 
 
 def pixel_of(world: BoxDeliveryWorld, point: np.ndarray) -> int | None:

@@ -21,7 +21,6 @@ driven, a `Drive` out) with no pygame in it; `commands_from_event` turns pygame 
 from __future__ import annotations
 
 import math
-import os
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, fields
@@ -30,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from herd.data.recording import RECORD_SPACING, Drive
+from herd.data.teleop_view import TeleopView, require_pygame
 from herd.world.recorder import MotionRecorder
 
 if TYPE_CHECKING:
@@ -58,24 +58,8 @@ KEY_COMMANDS = {
 DRIVING = ("forward", "stop_linear", "left", "right", "fine_left", "fine_right", "stop_turn", "stop")
 
 
-class TeleopUnavailable(ImportError, ValueError):
-    """pygame or a display is missing; a ValueError too, so `herd.collect` prints it as one error line."""
-
-
 class TeleopClosed(KeyboardInterrupt):
     """The user closed the window (or pressed Esc): `herd.collect` stops as on Ctrl-C, keeping what it stored."""
-
-
-def require_pygame() -> Any:
-    """Import pygame (the `teleop` extra) or raise one clear error naming the extra."""
-    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-    try:
-        import pygame
-    except ImportError as e:
-        raise TeleopUnavailable(
-            "demonstrator=teleop needs pygame, the optional extra `teleop`: pip install -e '.[teleop]'"
-        ) from e
-    return pygame
 
 
 @dataclass(frozen=True)
@@ -336,8 +320,6 @@ class TeleopDemonstrator:
         self.config = TeleopSettings(overhead=overhead, **settings)
         self.settings: dict[str, Any] = asdict(self.config)
         self._pg = require_pygame()
-        from herd.data.teleop_view import TeleopView
-
         self.view = TeleopView(zoom=self.config.zoom)  # checks for a display now, before collect writes
         self._events = events if events is not None else self._pg.event.get
         self._pending: deque[Any] = deque()

@@ -1,21 +1,21 @@
 """The teleoperation window: the room as `world.render()` draws it, the goal, the recorded points, a status line.
 
-Drawing only: the loop's logic is `herd.data.teleop.TeleopSession`. The window maps pixels to the room
-by the rendered frame's own scale, so a mouse click lands where it is drawn whatever the room size.
+Drawing, and pygame itself (`require_pygame`: the optional extra `teleop`, or one TeleopUnavailable error); the
+loop's logic is `herd.data.teleop.TeleopSession`. The window maps pixels to the room by the rendered
+frame's own scale, so a mouse click lands where it is drawn whatever the room size.
 """
 
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from herd.data.teleop import TeleopUnavailable, require_pygame
 from herd.world.render import MARGIN_M
 
 if TYPE_CHECKING:
-    from herd.data.teleop import TeleopSession
+    from herd.world.recorder import MotionRecorder
     from herd.world.world import BoxDeliveryWorld
 
 STATUS_HEIGHT = 44  # px below the room for the status lines
@@ -28,6 +28,37 @@ HELP = {
     "mouse": "click/drag: points  right-click: undo  Enter: drive  Bksp: clear (none: discard)  q end  m keys",
 }
 HEADLESS_DRIVERS = ("offscreen", "dummy")
+
+
+class TeleopUnavailable(ImportError, ValueError):
+    """pygame or a display is missing; a ValueError too, so `herd.collect` prints it as one error line."""
+
+
+def require_pygame() -> Any:
+    """Import pygame (the `teleop` extra) or raise one clear error naming the extra."""
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        import pygame
+    except ImportError as e:
+        raise TeleopUnavailable(
+            "demonstrator=teleop needs pygame, the optional extra `teleop`: pip install -e '.[teleop]'"
+        ) from e
+    return pygame
+
+
+class DrivingSession(Protocol):
+    """What the window draws of a drive (herd.data.teleop.TeleopSession is one)."""
+
+    world: BoxDeliveryWorld
+    cfg: Any  # the settings: the circle around the goal is their `reach` (m)
+    goal: np.ndarray
+    drawn: list[np.ndarray]  # mouse-mode points, world frame
+    recorder: MotionRecorder
+    mode: str
+    linear: float
+    angular: float
+
+    def distance_to_goal(self) -> float: ...
 
 
 class TeleopView:
@@ -79,7 +110,7 @@ class TeleopView:
         y = self.room[1] / 2 + MARGIN_M - pos[1] / self.scale
         return np.array([x, y])
 
-    def draw(self, session: TeleopSession) -> None:
+    def draw(self, session: DrivingSession) -> None:
         """Draw the room, the drawn path, the recorded points, the goal and its reach, and the status."""
         pg, world, screen = self.pg, session.world, self.screen
         path = np.vstack([world.robot_pose[:2], *session.drawn]) if session.drawn else None

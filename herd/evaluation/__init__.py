@@ -1,1 +1,1 @@
-"""Evaluation on fixed seeds: episodes, summaries, tables, videos."""
+"""Evaluation on fixed seeds: the checked plan herd.evaluate runs, episodes, summaries, tables, videos."""

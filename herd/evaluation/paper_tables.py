@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from herd.training.checkpoint import Checkpointer, CheckpointError
+from herd.io.checkpoint import Checkpointer, CheckpointError
 
 PROG = "python -m herd.tables"
 ENVIRONMENTS = ("small_empty", "small_columns", "large_columns", "large_divider")  # the paper's four
@@ -117,7 +117,7 @@ class RunPlan:
     layouts: list[str]
     out_dir: Path
     note: str = ""
-    evaluation: Any = None  # a herd.evaluate.Evaluation when episodes must be played, None when reused
+    evaluation: Any = None  # a herd.evaluation.plan.Evaluation when episodes must be played, None when reused
     rows: list[dict[str, Any]] = field(default_factory=list)
 
     @property
@@ -176,7 +176,7 @@ def plan_runs(
     allowed: Sequence[str] = ENVIRONMENTS,
 ) -> tuple[list[RunPlan], list[str]]:
     """Check every run and prepare every evaluation before any episode; (plans, notes). Raises TablesError."""
-    from herd.evaluate import default_out_dir, held_results, prepare
+    from herd.evaluation.plan import default_out_dir, held_results, prepare
 
     plans: list[RunPlan] = []
     notes: list[str] = []
@@ -236,7 +236,7 @@ def plan_runs(
 
 
 def _policy_label(config: dict) -> str:
-    from herd.evaluate import checkpoint_label
+    from herd.evaluation.plan import checkpoint_label
     from herd.policies.registry import policy_type_of
 
     return checkpoint_label(policy_type_of(config))

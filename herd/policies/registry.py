@@ -22,10 +22,10 @@ from typing import Any
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
+from herd.io.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from herd.models import make_qnet
 from herd.policies.q_actor import make_qvalue_actor
 from herd.policies.random_goal import RandomGoalPolicy
-from herd.training.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 
 # Checkpoints written before the registry existed hold a Q-network only, trained by the DQN trainer.
 LEGACY_POLICY_TYPE, LEGACY_TRAINER = "spatial_q", "dqn"

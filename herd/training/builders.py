@@ -30,14 +30,6 @@ BUFFER_KEYS = (
 )
 
 
-def set_threads(threads: int) -> None:
-    """run.threads > 0 pins torch's CPU threads (1 is steadier when other jobs share the cores)."""
-    if threads < 0:
-        raise ValueError(f"run.threads must be >= 0 (0: torch's default), got {threads}")
-    if threads:
-        torch.set_num_threads(threads)
-
-
 def resolve_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")

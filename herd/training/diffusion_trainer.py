@@ -29,9 +29,10 @@ import torch.nn.functional as F
 from omegaconf import OmegaConf
 from torch import nn
 
-from herd.progress import ProgressBar
-from herd.training.builders import resolve_device, set_threads
-from herd.training.checkpoint import Checkpointer, load_checkpoint, rng_state, set_rng_state
+from herd.io.checkpoint import Checkpointer, load_checkpoint, rng_state, set_rng_state
+from herd.io.progress import ProgressBar
+from herd.io.threads import set_threads
+from herd.training.builders import resolve_device
 from herd.training.registry import check_policy_config
 from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config

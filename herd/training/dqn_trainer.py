@@ -36,8 +36,17 @@ from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torch import nn
 from torchrl.collectors import Collector
 
+from herd.io.checkpoint import (
+    Checkpointer,
+    load_checkpoint,
+    numpy_state,
+    numpy_tuple,
+    rng_state,
+    set_rng_state,
+)
+from herd.io.progress import ProgressBar
+from herd.io.threads import set_threads
 from herd.policies.q_actor import make_qvalue_actor
-from herd.progress import ProgressBar
 from herd.training.builders import (
     BUFFER_KEYS,
     build_buffer,
@@ -46,15 +55,6 @@ from herd.training.builders import (
     build_exploration,
     build_qnet,
     resolve_device,
-    set_threads,
-)
-from herd.training.checkpoint import (
-    Checkpointer,
-    load_checkpoint,
-    numpy_state,
-    numpy_tuple,
-    rng_state,
-    set_rng_state,
 )
 from herd.training.double_dqn import compile_qnet
 from herd.training.overlap import LearnerProcess, copy_weights
@@ -84,7 +84,7 @@ def check_low_level(cfg: Any) -> None:
         )
     if low_level == "spfa":
         return
-    from herd.training.checkpoint import CheckpointError, resolve_checkpoint
+    from herd.io.checkpoint import CheckpointError, resolve_checkpoint
 
     given = cfg.policy.checkpoints.get("diffusion")
     try:

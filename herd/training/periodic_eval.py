@@ -17,8 +17,8 @@ from tensordict import TensorDictBase
 from torch import nn
 
 from herd.evaluation.episodes import METRICS, run_episodes
+from herd.io.checkpoint import rng_state, set_rng_state
 from herd.policies.q_actor import make_qvalue_actor
-from herd.training.checkpoint import rng_state, set_rng_state
 from herd.training.settings import ConfigError
 
 

@@ -11,15 +11,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from herd.world.world import BoxDeliveryWorld
+    from herd.world.physics import PhysicsScene
 
 DEFAULT_SPACING = 0.3  # m: the reference's WAYPOINT_MOVING_THRESHOLD / 2 (herd.data.recording.RECORD_SPACING)
 UNLIMITED = 1 << 62
+
+
+class RecordedWorld(Protocol):
+    """What a recorder reads of the world (herd.world.world.BoxDeliveryWorld is one; it imports this module)."""
+
+    scene: PhysicsScene  # its `robot_pose`
+
+    def low_dim_state(self) -> np.ndarray: ...
+
+    def overhead_channel(self) -> np.ndarray: ...
 
 
 class MotionRecorder:
@@ -33,7 +43,7 @@ class MotionRecorder:
         self,
         spacing: float = DEFAULT_SPACING,
         overhead: bool = False,
-        on_point: Callable[[BoxDeliveryWorld], None] | None = None,
+        on_point: Callable[[RecordedWorld], None] | None = None,
     ) -> None:
         if not (spacing > 0 and math.isfinite(spacing)):
             raise ValueError(f"recorder spacing must be a positive number of metres, got {spacing!r}")
@@ -57,7 +67,7 @@ class MotionRecorder:
         remaining = self.spacing - math.hypot(x - self.anchor[0], y - self.anchor[1])
         return max(1, int(remaining / max_move))
 
-    def observe(self, world: BoxDeliveryWorld) -> bool:
+    def observe(self, world: RecordedWorld) -> bool:
         """Record the robot now if it is `spacing` or more from the anchor; True if it recorded."""
         xy = world.scene.robot_pose[:2]
         self.start(xy)
@@ -66,7 +76,7 @@ class MotionRecorder:
         self.record(world)
         return True
 
-    def record(self, world: BoxDeliveryWorld) -> None:
+    def record(self, world: RecordedWorld) -> None:
         """Append the robot position and state now, whatever the distance (e.g. at the end of a drive)."""
         xy = world.scene.robot_pose[:2].copy()
         self.positions.append(xy)

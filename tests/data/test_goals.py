@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from herd.data.goals import MIN_GOAL_DISTANCE, make_goal_source, pixel_of
+from herd.data.goals import MIN_GOAL_DISTANCE, pixel_of
+from herd.policies.goal_source import make_goal_source
 from herd.world import BoxDeliveryWorld
 
 CFG = {"layout": "large_empty", "inactivity_cutoff": 10**9}

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from herd.data.goals import make_goal_source
 from herd.data.recording import RECORD_SPACING
 from herd.data.scripted_demonstrator import ScriptedDemonstrator
+from herd.policies.goal_source import make_goal_source
 from herd.world import BoxDeliveryWorld
 
 CFG = {"layout": "large_empty", "inactivity_cutoff": 10**9}

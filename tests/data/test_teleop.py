@@ -20,8 +20,8 @@ from herd.data.teleop import (  # noqa: E402
     TeleopDemonstrator,
     TeleopSession,
     TeleopSettings,
-    TeleopUnavailable,
 )
+from herd.data.teleop_view import TeleopUnavailable  # noqa: E402
 from herd.world import BoxDeliveryWorld  # noqa: E402
 
 CFG = {"layout": "large_empty", "inactivity_cutoff": 10**9}

@@ -8,11 +8,11 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import herd.evaluate
+import herd.evaluation.plan
 from herd.envs import make_env
 from herd.evaluate import evaluate, main
+from herd.io.checkpoint import Checkpointer
 from herd.models import make_qnet
-from herd.training.checkpoint import Checkpointer
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 PROG = "python -m herd.evaluate"
@@ -45,7 +45,7 @@ def no_episodes(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("an episode ran before the arguments were checked")
 
-    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", refuse)
 
 
 def test_each_checkpoint_is_evaluated_into_a_folder_named_after_its_step(run, capsys):

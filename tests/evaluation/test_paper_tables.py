@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-import herd.evaluate
+import herd.evaluation.plan
 from herd.evaluation.paper_tables import PAPER, RunPlan, pool, seed_count
 from herd.tables import main
 
@@ -142,7 +142,7 @@ def test_a_second_invocation_evaluates_nothing(runs, tables, tmp_path, monkeypat
     def refuse(*args, **kwargs):
         raise AssertionError("an episode was played again")
 
-    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", refuse)
     link = tmp_path / "latest"  # what `runs/no_diffusion/*` also matches: herd.train's link to the newest run
     link.symlink_to(runs["nodiff_2"], target_is_directory=True)
     main([*map(str, runs.values()), str(link), "--out", str(tmp_path), *ARGS])
@@ -175,7 +175,7 @@ def test_bad_input_is_one_line_and_plays_nothing(runs, tables, tmp_path, monkeyp
     def refuse(*a, **k):
         raise AssertionError("an episode ran before the input was checked")
 
-    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", refuse)
     names = {"tmp": tmp_path, **runs}
     argv = [a.format(**names) for a in args]
     with pytest.raises(SystemExit) as exit_info:

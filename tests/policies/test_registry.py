@@ -5,10 +5,10 @@ import torch
 from tensordict import TensorDict
 from tensordict.nn import TensorDictModuleBase
 
+from herd.io.checkpoint import Checkpointer, CheckpointError
 from herd.models import make_qnet
 from herd.policies import registry
 from herd.policies.registry import Component, PolicyType, load_policy, make_policy
-from herd.training.checkpoint import Checkpointer, CheckpointError
 
 QNET = {"name": "lite", "kwargs": {}}
 

@@ -1,8 +1,8 @@
-"""herd.progress: off a terminal, a progress bar writes a few plain lines, not carriage-return redraws."""
+"""herd.io.progress: off a terminal, a progress bar writes a few plain lines, not carriage-return redraws."""
 
 import io
 
-from herd.progress import ProgressBar
+from herd.io.progress import ProgressBar
 
 
 def test_off_a_terminal_the_bar_writes_plain_lines_at_most_every_interval():

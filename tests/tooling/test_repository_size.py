@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS_BUDGET = 20_000_000  # bytes of tracked files under experiments/
 GIF_BUDGET = 1_100_000  # one figure GIF (reduced size and frame rate)
-CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.training.ship: no optimizer, target net or buffer)
+CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.io.ship: no optimizer, target net or buffer)
 
 
 def _tracked(under: str) -> list[Path]:
@@ -31,4 +31,4 @@ def test_every_tracked_gif_and_checkpoint_is_small():
     big_gifs = [str(p) for p in files if p.suffix == ".gif" and p.stat().st_size > GIF_BUDGET]
     big_states = [str(p) for p in files if p.name == "state.pt" and p.stat().st_size > CHECKPOINT_BUDGET]
     assert not big_gifs, f"GIFs over {GIF_BUDGET / 1e6} MB (shrink with herd.evaluation.side_by_side): {big_gifs}"
-    assert not big_states, f"checkpoints not slimmed (python -m herd.training.ship FOLDER): {big_states}"
+    assert not big_states, f"checkpoints not slimmed (python -m herd.io.ship FOLDER): {big_states}"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from herd.training.checkpoint import (
+from herd.io.checkpoint import (
     Checkpointer,
     CheckpointError,
     config_differences,
@@ -79,7 +79,7 @@ def test_another_config_is_named_in_the_error_but_free_keys_may_change(tmp_path)
 
 
 def test_the_keys_free_on_resume_are_the_ones_left_out_of_the_run_folder_name(tmp_path):
-    from herd.training.checkpoint import run_free_keys
+    from herd.io.checkpoint import run_free_keys
 
     yaml_file = tmp_path / "config.yaml"
     yaml_file.write_text("hydra:\n  job:\n    config:\n      override_dirname:\n        exclude_keys: [a, b.c]\n")
@@ -167,7 +167,7 @@ def test_latest_falls_back_to_the_newest_intact_checkpoint(kill_state, tmp_path,
         (tmp_path / ".tmp_step_00000030" / "state.pt").write_bytes(b"half")
         (tmp_path / "last").unlink()
         newest = None
-    with caplog.at_level("WARNING", logger="herd.training.checkpoint"):
+    with caplog.at_level("WARNING", logger="herd.io.checkpoint"):
         found = ckpt.latest()
     want = "step_00000010" if newest is not None else "step_00000020"
     assert found.name == want and load_checkpoint(found)[0]["w"].item() == float(want[-2:])
@@ -187,7 +187,7 @@ def test_no_intact_checkpoint_is_one_clear_error(tmp_path):
 
 def test_saving_a_step_again_never_destroys_its_only_good_copy(tmp_path, monkeypatch):
     ckpt = _two_steps(tmp_path)
-    from herd.training import checkpoint
+    from herd.io import checkpoint
 
     real_replace = os.replace
 

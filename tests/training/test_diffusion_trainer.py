@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from herd.training.checkpoint import Checkpointer, CheckpointError, load_checkpoint, resolve_checkpoint
+from herd.io.checkpoint import Checkpointer, CheckpointError, load_checkpoint, resolve_checkpoint
 from herd.training.settings import ConfigError, check_config
 
 pytest.importorskip("herd.data.scripted_demonstrator")

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
+from herd.io.checkpoint import resolve_checkpoint
 from herd.policies.hierarchical import HierarchicalLowLevel
 from herd.policies.registry import load_policy
 from herd.train import train
-from herd.training.checkpoint import resolve_checkpoint
 from herd.training.settings import ConfigError
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
@@ -102,7 +102,7 @@ def test_a_stopped_herd_run_resumes_to_the_weights_of_an_uninterrupted_one(tmp_p
     """The diffusion noise streams are checkpointed with the run, so the resumed run draws the same paths."""
     import torch
 
-    from herd.training.checkpoint import load_checkpoint
+    from herd.io.checkpoint import load_checkpoint
 
     steps = ("trainer.total_steps=40", "trainer.learning_starts=8", "run.checkpoint_every=8", "eval.episodes=0")
     full = train(_config("herd", *steps), tmp_path / "full")

@@ -13,8 +13,8 @@ import torch
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.data.replay_buffers import RandomSampler
 
+from herd.io.checkpoint import load_checkpoint, resolve_checkpoint
 from herd.models import make_qnet
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
 from herd.training.double_dqn import make_double_dqn, random_batch
 from herd.training.dqn_trainer import DQNTrainer
 from herd.training.overlap import LearnerProcess, share_optimizer_state

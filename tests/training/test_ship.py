@@ -1,4 +1,4 @@
-"""herd.training.ship: a slimmed checkpoint evaluates as the full one did."""
+"""herd.io.ship: a slimmed checkpoint evaluates as the full one did."""
 
 import shutil
 from pathlib import Path
@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from herd.io.ship import SHIPPED_KEYS, main, slim
 from herd.policies.registry import load_component
-from herd.training.ship import SHIPPED_KEYS, main, slim
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "experiments" / "tables_lite" / "runs" / "sam_small_empty_seed0" / "checkpoints" / "best"

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
+from herd.io.checkpoint import load_checkpoint, resolve_checkpoint
 
 SEEDS = (0, 1)
 NAMED = (  # the overrides that name a run, seed aside (as in test_sweep_resume.py)

@@ -15,7 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
+from herd.io.checkpoint import load_checkpoint, resolve_checkpoint
 
 SEEDS = (0, 1)
 # the overrides that name a run (task overrides outside conf/config.yaml's exclude_keys), seed aside

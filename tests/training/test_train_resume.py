@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
+from herd.io.checkpoint import load_checkpoint, resolve_checkpoint
 
 TINY = [
     "+experiment=sam",
@@ -271,7 +271,7 @@ def _closed(logger) -> bool:
 @pytest.fixture(scope="module")
 def failed_eval(tmp_path_factory) -> tuple[Path, list]:
     """A tiny run trained in this process whose final evaluation raises: (run folder, loggers built)."""
-    import herd.evaluate
+    import herd.evaluation.plan
     from herd.train import train
 
     def broken_prepare(*args, **kwargs):
@@ -280,7 +280,7 @@ def failed_eval(tmp_path_factory) -> tuple[Path, list]:
     run_dir = tmp_path_factory.mktemp("failed_eval")
     with pytest.MonkeyPatch.context() as mp:
         built = _spy_loggers(mp)
-        mp.setattr(herd.evaluate, "prepare", broken_prepare)
+        mp.setattr(herd.evaluation.plan, "prepare", broken_prepare)
         with pytest.raises(RuntimeError, match="evaluation failed"):
             train(_compose(*WITH_EVAL), run_dir)
     return run_dir, built
@@ -364,7 +364,7 @@ def test_a_run_whose_newest_checkpoint_is_truncated_resumes_from_the_one_before(
 def test_a_rerun_shows_the_stored_evaluation_instead_of_overwriting_it(failed_eval, tmp_path, monkeypatch, capsys):
     import shutil
 
-    import herd.evaluate
+    import herd.evaluation.plan
     from herd.train import train
 
     shutil.copytree(failed_eval[0], tmp_path, dirs_exist_ok=True)
@@ -375,7 +375,7 @@ def test_a_rerun_shows_the_stored_evaluation_instead_of_overwriting_it(failed_ev
     def refuse(*args, **kwargs):
         raise AssertionError("evaluated again")
 
-    monkeypatch.setattr(herd.evaluate, "run_episodes", refuse)
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", refuse)
     again = train(_compose(*WITH_EVAL, "eval.episodes=3"), tmp_path)  # other eval options: still not redone
     out = capsys.readouterr().out
     assert again["eval"] == first["eval"] and again["eval_best"] == first["eval_best"]

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from herd.training.checkpoint import load_checkpoint, resolve_checkpoint
+from herd.io.checkpoint import load_checkpoint, resolve_checkpoint
 
 STOP_NOW = "run.max_wall_minutes=1e-9"  # a resume-free key: the rerun may drop it
 

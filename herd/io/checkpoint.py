@@ -27,7 +27,7 @@ import yaml
 
 _log = logging.getLogger(__name__)
 
-CONFIG_YAML = Path(__file__).resolve().parents[2] / "conf" / "config.yaml"
+CONFIG_YAML = Path(__file__).resolve().parents[2] / "conf" / "config.yaml"  # <repo>/herd/io/checkpoint.py
 
 
 def run_free_keys(config_yaml: Path = CONFIG_YAML) -> tuple[str, ...]:

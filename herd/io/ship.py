@@ -5,7 +5,7 @@ newest one, the replay buffer: what resuming needs. A checkpoint committed to th
 be evaluated, so `slim(folder)` keeps the trained components (herd.policies.registry's state keys: the
 Q-network, the diffusion model) and the counters: 0.5 instead of 1.5 MB for a lite Q-network.
 
-    python -m herd.training.ship FOLDER [FOLDER ...]     # rewrites each FOLDER/state.pt in place
+    python -m herd.io.ship FOLDER [FOLDER ...]     # rewrites each FOLDER/state.pt in place
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def slim(folder: str | os.PathLike) -> tuple[int, int]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m herd.training.ship", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m herd.io.ship", description=__doc__.splitlines()[0])
     parser.add_argument("folders", nargs="+", help="checkpoint folders (each with a state.pt)")
     args = parser.parse_args(argv)
     for folder in args.folders:
