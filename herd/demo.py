@@ -1,8 +1,8 @@
-"""`make run` main job for now: a short episode of the world, rendered to a video, with its statistics.
+"""`make demo`: one short episode of the world with a scripted pusher, rendered to a video, with its statistics.
 
     python -m herd.demo --layout small_columns --steps 25 --policy greedy --out outputs/demo/episode.gif
 
-The trainer issues turn `make run` into the end-to-end HeRD run; this shows the simulator works.
+It shows the simulator at work without any training (`make run` is the end-to-end job).
 """
 
 from __future__ import annotations
@@ -21,7 +21,9 @@ from herd.world.render import VideoWriter
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m herd.demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--layout", default="small_columns", choices=[*LAYOUT_NAMES, *MIXED_LAYOUTS])
     parser.add_argument("--steps", type=int, default=25, help="decision steps at most")
     parser.add_argument("--seed", type=int, default=0)

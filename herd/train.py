@@ -132,11 +132,16 @@ def link_latest(run_dir: Path) -> Path:
 
 
 def check_before_start(cfg: DictConfig) -> None:
-    """The config problems that need no run folder: schema, trainer name, policy type, low level."""
+    """The config problems that need no run folder: schema, device, trainer name, policy type, low level."""
+    from herd.training.builders import resolve_device
     from herd.training.registry import check_policy_config, trainer_class
-    from herd.training.settings import check_config
+    from herd.training.settings import ConfigError, check_config
 
     check_config(cfg)
+    try:  # e.g. device=cuda on a machine without a GPU: one line, before the `latest` link is moved
+        resolve_device(str(cfg.device))
+    except ValueError as err:
+        raise ConfigError(f"device: {err}") from None
     trainer = trainer_class(str(cfg.trainer.name))
     check_policy_config(cfg, trainer.PROVIDES)
     trainer.check(cfg)

@@ -94,3 +94,21 @@ def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, m
 def test_bad_device_is_a_clear_error():
     with pytest.raises(ValueError, match="device"):
         resolve_device("tpu")
+
+
+def test_a_missing_gpu_is_one_line_before_any_link_is_made(tmp_path):
+    """device=cuda without CUDA: the one-line error of every config problem, no traceback, no `latest`."""
+    import os
+    import subprocess
+    import sys
+
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has a GPU")
+    run_dir = tmp_path / "sam" / "run"
+    cmd = [sys.executable, "-m", "herd.train", "+experiment=sam", "device=cuda", f"hydra.run.dir={run_dir}"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env={**os.environ, "WANDB_MODE": "disabled"})
+    assert out.returncode != 0
+    assert "device: device=cuda but no CUDA device is available" in out.stderr
+    assert "Traceback" not in out.stderr and not (tmp_path / "sam" / "latest").exists()
