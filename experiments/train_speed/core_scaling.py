@@ -54,5 +54,14 @@ if __name__ == "__main__":
     for kind, unit in (("matmul", "GFLOP/s"), ("update", "updates/s")):
         alone = run(kind, 1, args.seconds)
         pair = run(kind, 2, args.seconds)
-        print(json.dumps({"kind": kind, "unit": unit, "alone": alone[0], "pair_each": pair,
-                          "pair_total_over_alone": sum(pair) / alone[0]}))
+        print(
+            json.dumps(
+                {
+                    "kind": kind,
+                    "unit": unit,
+                    "alone": alone[0],
+                    "pair_each": pair,
+                    "pair_total_over_alone": sum(pair) / alone[0],
+                }
+            )
+        )

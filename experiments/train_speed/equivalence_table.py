@@ -19,8 +19,10 @@ def main(root: str) -> None:
     print("| collector | training seed | best at step | eval seed 1: boxes / distance (m) | eval seed 2 |")
     print("|---|---|---|---|---|")
     for mode, seed in sorted({(m, s) for m, s, _ in rows}):
-        cells = [f"{rows[(mode, seed, e)][0]:.2f} / {rows[(mode, seed, e)][1]:.0f}" if (mode, seed, e) in rows else "-"
-                 for e in (1, 2)]
+        cells = [
+            f"{rows[(mode, seed, e)][0]:.2f} / {rows[(mode, seed, e)][1]:.0f}" if (mode, seed, e) in rows else "-"
+            for e in (1, 2)
+        ]
         print(f"| {mode} | {seed} | {rows[(mode, seed, 1)][2]} | {cells[0]} | {cells[1]} |")
     print("\n| collector | eval seed | seeds | boxes (mean ± training-seed SE) | distance (m) |\n|---|---|---|---|---|")
     for mode in ("sync", "overlap"):
@@ -28,8 +30,10 @@ def main(root: str) -> None:
             vals = [v for (m, _, es), v in rows.items() if m == mode and es == e]
             if not vals:
                 continue
+
             def mse(xs):
                 return statistics.mean(xs), (statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan"))
+
             (b, bse), (d, dse) = mse([v[0] for v in vals]), mse([v[1] for v in vals])
             print(f"| {mode} | {e} | {len(vals)} | {b:.2f} ± {bse:.2f} | {d:.0f} ± {dse:.0f} |")
 

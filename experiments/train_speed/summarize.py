@@ -4,14 +4,22 @@ import json
 import statistics
 import sys
 from collections import defaultdict
+from pathlib import Path
 
 
 def main(path: str) -> None:
-    rows = [json.loads(line) for line in open(path) if line.strip()]
+    rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         if r.get("bench") == "train":
-            key = ("train", r["experiment"], r["tree"], r["collector"], r["threads"], "run.compile=true" in r["overrides"])
+            key = (
+                "train",
+                r["experiment"],
+                r["tree"],
+                r["collector"],
+                r["threads"],
+                "run.compile=true" in r["overrides"],
+            )
         elif "qnet" in r:
             key = ("dqn", r["tree"], r["threads"], r.get("compile", False))
         else:
@@ -27,8 +35,11 @@ def main(path: str) -> None:
 
     print("## Training loop, learning env steps/s and ms per env step (median of rounds; range)\n")
     parts = ("update_ms", "act_ms", "low_level_ms", "world_ms", "buffer_ms", "learner_wait_ms", "other_ms")
-    print("| experiment | tree | collector | threads | compile | env steps/s | vs landed best | step ms | "
-          + " | ".join(p[:-3] for p in parts) + " |")
+    print(
+        "| experiment | tree | collector | threads | compile | env steps/s | vs landed best | step ms | "
+        + " | ".join(p[:-3] for p in parts)
+        + " |"
+    )
     print("|" + "---|" * (8 + len(parts)))
     for exp in ("sam", "herd"):
         keys = [k for k in groups if k[0] == "train" and k[1] == exp]
@@ -37,8 +48,16 @@ def main(path: str) -> None:
         for k in sorted(keys, key=lambda k: (k[2] != "landed", k[3], k[4], k[5])):
             rs = groups[k]
             ratio = med(rs, "env_steps_per_s") / best
-            cells = [exp, k[2], k[3], str(k[4]), "yes" if k[5] else "no", spread(rs, "env_steps_per_s"),
-                     f"{ratio:.2f}x", f"{med(rs, 'step_ms'):.0f}"] + [f"{med(rs, p):.1f}" for p in parts]
+            cells = [
+                exp,
+                k[2],
+                k[3],
+                str(k[4]),
+                "yes" if k[5] else "no",
+                spread(rs, "env_steps_per_s"),
+                f"{ratio:.2f}x",
+                f"{med(rs, 'step_ms'):.0f}",
+            ] + [f"{med(rs, p):.1f}" for p in parts]
             print("| " + " | ".join(cells) + " |")
     print("\n`update` runs beside the loop with run.collector=overlap (the learner process); the other parts are")
     print("the loop's and add up to the step (`other`: the rest of the loop).\n")
