@@ -132,6 +132,7 @@ def test_overlapped_training_evaluates_keeps_best_and_stops_on_the_wall_limit(
         assert trainer.resumed_from is not None
 
 
+@pytest.mark.slow  # about 20 s on an idle machine; the one-env tests above cover the learner itself
 def test_overlapped_training_with_two_envs(tiny_config, one_torch_thread, tmp_path):
     with DQNTrainer(tiny_config(*OVERLAP, "run.num_envs=2"), tmp_path) as trainer:
         result = trainer.run()
