@@ -16,6 +16,9 @@ replay buffer and the loss only see the pixel, as for SAM. The path noise stream
 With `run.eval_every > 0` the greedy policy is also evaluated at those same episode ends after each
 `run.eval_every` steps, on held-out seeds (herd.training.periodic_eval), without changing training; each
 improvement of its score is written to `checkpoints/best/`.
+
+With `run.collector=overlap` the updates run in a learner process beside the collector, one update round
+behind it (herd.training.overlap); the loop drains it before each checkpoint, evaluation and stop.
 """
 
 from __future__ import annotations
@@ -202,8 +205,8 @@ class DQNTrainer(RunLogger):
 
             self.net.load_state_dict(load_component("qnet", cfg.trainer.init_qnet).state_dict())
         self.dqn = build_dqn(cfg, self.net)
-        # run.collector=overlap: the collector acts with its own copy of the Q-network (the learner thread
-        # changes self.net meanwhile), refreshed from self.net after each round of updates
+        # run.collector=overlap: the collector acts with its own copy of the Q-network (the learner process
+        # changes self.net, in shared memory, meanwhile), refreshed from self.net after each round of updates
         self.overlapped = str(cfg.run.get("collector", "sync")) == "overlap"
         self.act_net = copy.deepcopy(self.net) if self.overlapped else self.net
         actor = make_qvalue_actor(self.act_net) if self.overlapped else self.dqn.actor
@@ -216,7 +219,8 @@ class DQNTrainer(RunLogger):
         self.uniform_warmup = UniformWarmup() if uniform else None
         chain = [m for m in (self.uniform_warmup, self.low_level) if m is not None]
         self.collect_policy = TensorDictSequential(self.policy, *chain) if chain else self.policy
-        # the overlapped learner samples from its own stream: the collector's thread draws from torch's global one
+        # the overlapped learner's batches come from their own stream (drawn here, checkpointed), apart from the
+        # collector's draws on torch's global one
         self.buffer_rng = torch.Generator().manual_seed(int(cfg.seed) + 1) if self.overlapped else None
         self.buffer = build_buffer(cfg, self.buffer_rng)
         # run.collector=overlap: the Double DQN updates run in this learner process (started on first use)
