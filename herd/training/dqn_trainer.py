@@ -39,6 +39,7 @@ from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torch import nn
 from torchrl.collectors import Collector
 
+from herd.envs.specs import REWARD_TERMS
 from herd.io.checkpoint import (
     Checkpointer,
     load_checkpoint,
@@ -65,6 +66,7 @@ from herd.training.periodic_eval import PeriodicEval, Score, check_options
 from herd.training.registry import check_policy_config
 from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config
+from herd.world.actions import pixel_distances
 from herd.world.config import NUM_ACTIONS
 
 _log = logging.getLogger(__name__)
@@ -148,32 +150,51 @@ class UniformWarmup(TensorDictModuleBase):
 
 class EpisodeRecords:
     """One record per finished episode, from TorchRL's RewardSum (`episode_reward`) and StepCounter
-    (`step_count`) and the env's `boxes_total`.
+    (`step_count`), the env's `boxes_total`, and per-episode sums the diagnostics of issue 20 need.
 
-    The distance is summed here, per env: TorchRL 0.14's RewardSum only sums keys of the reward spec.
+    Summed here, per env, because TorchRL 0.14's RewardSum only sums keys of the reward spec: the chord
+    distance, the odometry, each reward term (`reward_<term>`), `stall_steps` (chord distance under
+    `stall_distance`: a turn in place or a blocked push) and `near_goal_steps` (the chosen pixel within
+    `arrival_radius` of the robot, before clipping to the room: the controller arrives by turning).
     """
 
-    def __init__(self, num_envs: int) -> None:
-        self.distance = torch.zeros(num_envs, dtype=torch.float64)
+    def __init__(self, num_envs: int, stall_distance: float = 0.05, arrival_radius: float = 0.6) -> None:
+        self.keys = ("distance", "odometry", *(f"reward_{k}" for k in REWARD_TERMS), "stall_steps", "near_goal_steps")
+        self.sums = torch.zeros(num_envs, len(self.keys), dtype=torch.float64)
+        self.stall_distance = float(stall_distance)
+        self.near_pixels = torch.from_numpy(pixel_distances() < float(arrival_radius))
 
     def add(self, batch: TensorDictBase) -> list[dict[str, float]]:
         """Records of the episodes that end in a collected batch ([envs, time] or [time] for one env)."""
-        nxt = batch["next"].reshape(len(self.distance), -1)
+        envs = len(self.sums)
+        nxt = batch["next"].reshape(envs, -1)
+        actions = batch["action"].reshape(envs, -1)
+        chord = nxt["robot_distance"].reshape(envs, -1).double()
+        per_step = torch.stack(
+            [
+                chord,
+                nxt["odometry"].reshape(envs, -1).double(),
+                *(nxt["reward_terms", k].reshape(envs, -1).double() for k in REWARD_TERMS),
+                (chord < self.stall_distance).double(),
+                self.near_pixels[actions.long()].double(),
+            ],
+            dim=-1,
+        )  # [envs, time, keys]
+        done = nxt["done"].reshape(envs, -1)
         finished = []
-        for env in range(len(self.distance)):
-            for t in range(nxt.shape[1]):
-                step = nxt[env, t]
-                self.distance[env] += float(step["robot_distance"])
-                if bool(step["done"]):
-                    finished.append(
-                        {
-                            "reward": float(step["episode_reward"]),
-                            "distance": float(self.distance[env]),
-                            "steps": int(step["step_count"]),
-                            "boxes": int(step["boxes_total"]),
-                        }
-                    )
-                    self.distance[env] = 0.0
+        for env in range(envs):
+            for t in range(per_step.shape[1]):
+                self.sums[env] += per_step[env, t]
+                if bool(done[env, t]):
+                    step = nxt[env, t]
+                    record = {
+                        "reward": float(step["episode_reward"]),
+                        "steps": int(step["step_count"]),
+                        "boxes": int(step["boxes_total"]),
+                    }
+                    record.update(zip(self.keys, self.sums[env].tolist(), strict=True))
+                    finished.append(record)
+                    self.sums[env] = 0.0
         return finished
 
 
@@ -375,7 +396,8 @@ class DQNTrainer(RunLogger):
             path_policy.reset() if noise is None else path_policy.load_noise_state(noise)
             self._noise_to_restore = None
         logger = self.logger
-        records = EpisodeRecords(int(r.num_envs))
+        ctl, reward = self.cfg.env.controller, self.cfg.reward
+        records = EpisodeRecords(int(r.num_envs), float(reward.non_movement_dist), float(ctl.waypoint_moving_threshold))
         bar = ProgressBar(
             total=target, initial=self.frames, disable=not r.progress_bar, unit="step", dynamic_ncols=True
         )
@@ -492,7 +514,7 @@ class DQNTrainer(RunLogger):
             metrics["train/diffusion_fraction"] = samples / calls
             self._route_seen = (router.samples, router.calls)
         if recent:
-            for key in ("reward", "boxes", "distance", "steps"):
+            for key in recent[-1]:
                 metrics[f"train/episode_{key}"] = float(np.mean([e[key] for e in recent]))
         return metrics
 

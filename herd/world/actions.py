@@ -38,6 +38,16 @@ def action_to_goal(action: int, robot_pose: np.ndarray, room_length: float, room
     return np.array([x0 + ratio * dx, y0 + ratio * dy])
 
 
+def pixel_distances() -> np.ndarray:
+    """Metres from the robot to each pixel's goal before clipping to the room, indexed by action (9216,).
+
+    The training logs count goals inside the controller's arrival radius with it, as a lookup per step.
+    """
+    row, col = np.divmod(np.arange(NUM_ACTIONS), LOCAL_MAP_PIXELS)
+    half = LOCAL_MAP_WIDTH_M / 2
+    return np.hypot(-half + col / PX_PER_M, half - row / PX_PER_M)
+
+
 def goal_to_action(goal: np.ndarray, robot_pose: np.ndarray) -> int:
     """The pixel of the robot-centric map nearest a world point (inverse of action_to_goal, clipped to the map).
 

@@ -87,10 +87,16 @@ class RewardConfig:
     non_movement: float = -0.25
     non_movement_dist: float = 0.05
     non_movement_turn_deg: float = 0.05
+    # Which robot distance the step penalty and the discount exponent charge: the reference's sum of
+    # waypoint chords (undercounts diffusion paths, HERD_REFERENCE.md §17) or the integrated odometry.
+    distance: str = "chord"
+    terminal: float = 0.0  # added when the last box is delivered (an early reference config used 10)
 
     def __post_init__(self) -> None:
         if self.progress not in ("sum", "max"):
             raise ValueError(f"reward.progress must be 'sum' or 'max', got {self.progress!r}")
+        if self.distance not in ("chord", "odometry"):
+            raise ValueError(f"reward.distance must be 'chord' or 'odometry', got {self.distance!r}")
 
 
 @dataclass

@@ -8,7 +8,7 @@ import numpy as np
 
 from herd.world.config import RewardConfig
 
-TERMS = ("progress", "delivery", "step_distance", "collision", "non_movement")
+TERMS = ("progress", "delivery", "step_distance", "collision", "non_movement", "terminal")
 
 
 def progress_reward(deltas: np.ndarray, cfg: RewardConfig) -> float:
@@ -31,16 +31,25 @@ def step_terms(
     turn: float,
     collision: bool,
     cfg: RewardConfig,
+    *,
+    charged_distance: float | None = None,
+    all_delivered: bool = False,
 ) -> dict[str, float]:
-    """All terms of one step; `turn` is the wrapped heading change (rad) and their sum is the reward."""
+    """All terms of one step; `turn` is the wrapped heading change (rad) and their sum is the reward.
+
+    `robot_distance` (the chord sum) decides non-movement; the step penalty charges `charged_distance`
+    (default: the same), which is the odometry under `reward.distance=odometry`.
+    """
     non_moving = robot_distance < cfg.non_movement_dist and abs(turn) < math.radians(cfg.non_movement_turn_deg)
     step_distance = 0.0
     if cfg.step_distance_penalty:
-        step_distance = -(cfg.progress_scale / cfg.step_distance_beta) * robot_distance
+        charged = robot_distance if charged_distance is None else charged_distance
+        step_distance = -(cfg.progress_scale / cfg.step_distance_beta) * charged
     return {
         "progress": progress_reward(deltas, cfg),
         "delivery": cfg.delivery * delivered,
         "step_distance": step_distance,
         "collision": cfg.collision if collision else 0.0,
         "non_movement": cfg.non_movement if non_moving else 0.0,
+        "terminal": cfg.terminal if all_delivered else 0.0,
     }

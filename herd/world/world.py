@@ -35,7 +35,7 @@ class StepResult:
     truncated: bool
     robot_distance: float  # reference chord definition (m)
     odometry: float  # integrated length driven (m)
-    ministeps: float  # robot_distance / ministep_size
+    ministeps: float  # charged distance (reward.distance: chord or odometry) / ministep_size
     boxes_delivered: int
     boxes_total: int
     collision: bool
@@ -170,8 +170,19 @@ class BoxDeliveryWorld:
         self.inactivity = 0 if n_delivered else self.inactivity + 1
         robot_distance = float(st[ctl.DIST])
         turn = (after[2] - before[2] + math.pi) % (2 * math.pi) - math.pi
-        terms = step_terms(deltas, n_delivered, robot_distance, turn, hit, self.config.reward)
+        odometry = float(st[ctl.ODO])
+        charged = odometry if self.config.reward.distance == "odometry" else robot_distance
         terminated = len(self.scene.boxes) == 0
+        terms = step_terms(
+            deltas,
+            n_delivered,
+            robot_distance,
+            turn,
+            hit,
+            self.config.reward,
+            charged_distance=charged,
+            all_delivered=terminated and n_delivered > 0,
+        )
         truncated = not terminated and self.inactivity >= self.config.inactivity_cutoff
         if truncated and self.config.inactivity_is_terminal:
             terminated = True  # the reference ends such episodes with terminated = truncated = True
@@ -183,8 +194,8 @@ class BoxDeliveryWorld:
             terminated=terminated,
             truncated=truncated,
             robot_distance=robot_distance,
-            odometry=float(st[ctl.ODO]),
-            ministeps=robot_distance / self.config.ministep_size,
+            odometry=odometry,
+            ministeps=charged / self.config.ministep_size,  # the discount exponent charges the same distance
             boxes_delivered=n_delivered,
             boxes_total=self.boxes_total,
             collision=hit,

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from herd.world.actions import action_to_goal, check_action, path_pushes_box
+from herd.world.actions import action_to_goal, check_action, path_pushes_box, pixel_distances
 
 
 def test_centre_pixel_is_the_robot_and_top_row_is_ahead():
@@ -44,3 +44,12 @@ def test_box_in_path():
     assert path_pushes_box(np.array([[0, 0.4], [4, 0.4]]), box)  # within the 0.22 buffer
     assert not path_pushes_box(np.array([[0, 0.6], [4, 0.6]]), box)
     assert not path_pushes_box(np.array([[0, 0], [4, 0]]), box[:0])
+
+
+def test_pixel_distances_match_the_goal_of_each_pixel_in_open_space():
+    dist = pixel_distances()
+    pose = np.array([0.0, 0.0, 0.3])
+    for action in (0, 4000, 4656, 9215):  # far corner, mid-range, next to the robot, the other corner
+        goal = action_to_goal(action, pose, room_length=100.0, room_width=100.0)  # a room too big to clip
+        assert dist[action] == pytest.approx(np.hypot(*goal), abs=1e-9)
+    assert dist.min() < 0.11 and (dist < 0.6).sum() > 50  # pixels next to the robot: under the arrival radius

@@ -40,3 +40,12 @@ def test_delivery_collision_and_non_movement_terms():
 def test_bad_progress_mode_is_rejected():
     with pytest.raises(ValueError, match="progress"):
         RewardConfig(progress="mean")
+    with pytest.raises(ValueError, match="reward.distance"):
+        RewardConfig(distance="metres")
+
+
+def test_charged_distance_and_terminal_terms():
+    cfg = RewardConfig(progress="max", step_distance_penalty=True, terminal=10.0)
+    t = step_terms(np.zeros(1), 1, 2.0, 0.0, False, cfg, charged_distance=3.0, all_delivered=True)
+    assert t["step_distance"] == pytest.approx(-0.025 * 3.0) and t["terminal"] == 10.0
+    assert step_terms(np.zeros(1), 1, 2.0, 0.0, False, cfg)["terminal"] == 0.0

@@ -103,8 +103,24 @@ def test_explicit_path_is_followed_and_distance_is_the_chord():
     assert r.reward == pytest.approx(sum(r.reward_terms.values()))
 
 
-def test_pushing_a_box_into_the_receptacle_delivers_it_and_the_last_one_terminates():
-    world = BoxDeliveryWorld({"layout": "small_empty"}, seed=0)
+@pytest.mark.parametrize("distance", ["chord", "odometry"])
+def test_reward_distance_picks_what_the_penalty_and_the_discount_charge(distance):
+    reward = {"progress": "max", "step_distance_penalty": True, "distance": distance}
+    world = BoxDeliveryWorld({"layout": "small_empty", "reward": reward}, seed=2)
+    world.reset()
+    world.scene.set_robot_pose(-3.0, 0.0, 0.0)
+    for i in range(len(world.scene.boxes)):  # clear the way
+        world.scene.teleport_box(i, np.array([4.0, -2.0 + 0.45 * (i % 10)]))
+    r = world.step(path=np.array([[-3.0, 0.0], [-2.0, 0.0], [-2.0, -0.5], [-1.0, -0.5], [-1.0, -1.5]]))
+    charged = r.odometry if distance == "odometry" else r.robot_distance
+    assert r.odometry > r.robot_distance + 0.3  # the chords of a zig-zag miss part of what was driven
+    assert r.ministeps == pytest.approx(charged / 2.5)
+    assert r.reward_terms["step_distance"] == pytest.approx(-0.025 * charged)
+
+
+@pytest.mark.parametrize("terminal", [0.0, 10.0])
+def test_pushing_a_box_into_the_receptacle_delivers_it_and_the_last_one_terminates(terminal):
+    world = BoxDeliveryWorld({"layout": "small_empty", "reward": {"terminal": terminal}}, seed=0)
     world.reset()
     scene = world.scene
     while len(scene.boxes) > 1:
@@ -115,6 +131,7 @@ def test_pushing_a_box_into_the_receptacle_delivers_it_and_the_last_one_terminat
     r = world.step(path=np.array([[1.2, 1.75], [5.0, 1.75]]))
     assert r.boxes_delivered == 1 and r.boxes_total == 1
     assert r.reward_terms["delivery"] == 1.0 and r.reward_terms["progress"] > 0
+    assert r.reward_terms["terminal"] == terminal  # paid once, with the last box
     assert r.terminated and not r.truncated
     with pytest.raises(RuntimeError, match="reset"):
         world.step(0)
