@@ -21,11 +21,16 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.record import VideoRecorder
 
 from herd.envs import make_env
+from herd.evaluation.episode_tracker import EpisodeTracker
+from herd.evaluation.task_metrics import TASK_COLUMNS
 from herd.policies.binding import bind_env, required_low_level
 from herd.world.render import VideoWriter
 
 Policy = Callable[[TensorDictBase], TensorDictBase]
 METRICS = ("boxes", "distance", "steps", "reward")
+# summarised where every row has them (rows written before a column existed lack it); odometry goes
+# beside distance in summary.json, the rest after the METRICS
+OPTIONAL_METRICS = ("odometry", *TASK_COLUMNS)
 
 
 def layout_digest(layout: Any) -> str:
@@ -51,7 +56,8 @@ def run_episodes(
     video_logger: Any | None = None,
     video_step: int = 0,
 ) -> list[dict[str, Any]]:
-    """One row per episode: boxes delivered, robot distance, odometry, steps, reward; `on_episode` after each.
+    """One row per episode: boxes delivered, robot distance, odometry, steps, reward, success, then the
+    task-driven metrics (herd.evaluation.task_metrics: success_rate, efficiency, effort); `on_episode` after each.
 
     The first `videos` episodes are rendered: to GIFs in `video_dir` and, given a TorchRL logger, through
     TorchRL's VideoRecorder to that logger (`video/<policy>_<layout>_epNN` at `video_step`).
@@ -72,8 +78,10 @@ def run_episodes(
             frames = _Frames(video_dir, video_logger, f"{policy_name}_{layout}_ep{episode:02d}", episode < videos)
             frames.append(env)
             totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
+            tracker = EpisodeTracker(env.world)
             for _ in range(max_steps):
                 td = policy(td)
+                tracker.before_step()
                 td = env.step(td)
                 nxt = td["next"]
                 totals["steps"] += 1
@@ -81,6 +89,7 @@ def run_episodes(
                 totals["distance"] += float(nxt["robot_distance"])
                 totals["odometry"] += float(nxt["odometry"])
                 totals["boxes"] = int(nxt["boxes_total"])
+                tracker.after_step(nxt)
                 frames.append(env)
                 if bool(nxt["done"]):
                     break
@@ -88,7 +97,8 @@ def run_episodes(
             frames.close(video_step)
             # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
             totals["success"] = int(env.world.num_boxes_left == 0)
-            rows.append({"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals})
+            row = {"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals}
+            rows.append({**row, **tracker.columns()})  # new columns after the old: episodes.csv's order stays
             if on_episode is not None:
                 on_episode()
     env.close()
@@ -123,7 +133,11 @@ class _Frames:
 
 
 def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:
-    """{policy: {layout: {metric_mean, metric_std}}} with population standard deviations."""
+    """{policy: {layout: {metric_mean, metric_std}}} with population standard deviations.
+
+    `success_rate` is the share of episodes that delivered every box (success_split), `success_rate_mean`
+    the mean per-episode fraction of boxes delivered (Bench-Push's task-driven success rate).
+    """
     out: dict[str, dict[str, dict[str, float]]] = {}
     for row in rows:
         out.setdefault(row["policy"], {}).setdefault(row["layout"], {})
@@ -131,13 +145,22 @@ def summarise(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, dict[str, f
         for layout in layouts:
             sel = [r for r in rows if r["policy"] == policy and r["layout"] == layout]
             stats: dict[str, float] = {"episodes": len(sel)}
-            for m in METRICS:
+            for m in _summarised(sel):
                 values = np.array([r[m] for r in sel], dtype=float)
                 stats[f"{m}_mean"], stats[f"{m}_std"] = float(values.mean()), float(values.std())
             if all("success" in r for r in sel):
                 stats.update(success_split(sel))
             layouts[layout] = stats
     return out
+
+
+def _summarised(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """METRICS, with odometry after distance and the other optional metrics at the end where every row has them."""
+    held = [m for m in OPTIONAL_METRICS if all(m in r for r in rows)]
+    core = list(METRICS)
+    if "odometry" in held:
+        core.insert(core.index("distance") + 1, "odometry")
+    return core + [m for m in held if m != "odometry"]
 
 
 def success_split(rows: Sequence[dict[str, Any]]) -> dict[str, float | None]:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from herd.evaluation.task_metrics import TASK_COLUMNS as TASK_METRICS
 from herd.io.checkpoint import Checkpointer, CheckpointError
 
 PROG = "python -m herd.tables"
@@ -101,6 +102,7 @@ CSV_FIELDS = (
     "paper_distance_mean",
     "paper_distance_std",
 )
+TASK_FIELDS = tuple(f"{m}_{stat}" for m in TASK_METRICS for stat in ("mean", "std"))  # CSV, with task_metrics
 
 
 class TablesError(ValueError):
@@ -331,12 +333,31 @@ def pool(plans: Sequence[RunPlan]) -> dict[str, dict[str, dict[str, Any]]]:
                 values = np.array([float(r[metric]) for _, rows in seeds for r in rows])
                 stats[f"{metric}_mean"], stats[f"{metric}_std"] = float(values.mean()), float(values.std())
                 stats[f"{metric}_per_seed"] = [float(np.mean([float(r[metric]) for r in rows])) for _, rows in seeds]
+            for metric in TASK_METRICS:  # episodes evaluated before these columns existed lack them
+                values = _column([r for _, rows in seeds for r in rows], metric)
+                if values is not None:
+                    stats[f"{metric}_mean"], stats[f"{metric}_std"] = float(values.mean()), float(values.std())
             out.setdefault(experiment, {})[layout] = stats
     return out
 
 
-def table_rows(pooled: dict, experiments: Sequence[str], environments: Sequence[str] = ENVIRONMENTS) -> list[dict]:
-    """The CSV rows of one table, in the paper's order; a cell without runs is left out."""
+def _column(rows: Sequence[dict], metric: str) -> np.ndarray | None:
+    """The metric of every row as floats, or None when a row lacks it (held from an older evaluation)."""
+    if not rows or any(r.get(metric) in (None, "") for r in rows):
+        return None
+    return np.array([float(r[metric]) for r in rows])
+
+
+def table_rows(
+    pooled: dict,
+    experiments: Sequence[str],
+    environments: Sequence[str] = ENVIRONMENTS,
+    task_metrics: bool = False,
+) -> list[dict]:
+    """The CSV rows of one table, in the paper's order; a cell without runs is left out.
+
+    `task_metrics` adds Bench-Push's success rate, efficiency and effort (None where a run's held
+    episodes predate them)."""
     rows = []
     for experiment in experiments:
         for env in environments:
@@ -359,6 +380,7 @@ def table_rows(pooled: dict, experiments: Sequence[str], environments: Sequence[
                     "paper_boxes_std": paper[1],
                     "paper_distance_mean": paper[2],
                     "paper_distance_std": paper[3],
+                    **({k: s.get(k) for k in TASK_FIELDS} if task_metrics else {}),
                 }
             )
     return rows
@@ -376,36 +398,51 @@ def missing(pooled: dict, experiments: Sequence[str], environments: Sequence[str
     return out
 
 
-def markdown(title: str, rows: Sequence[dict], absent: Sequence[str], episodes: int, seed: int) -> str:
-    """One table in Markdown: ours beside the paper's, a footnote with the protocol and what was not given."""
-    lines = [
-        f"### {title}",
-        "",
-        "| method | environment | boxes | paper boxes | distance (m) | paper distance | seeds | episodes |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+def markdown(
+    title: str, rows: Sequence[dict], absent: Sequence[str], episodes: int, seed: int, task_metrics: bool = False
+) -> str:
+    """One table in Markdown: ours beside the paper's, a footnote with the protocol and what was not given.
+
+    `task_metrics` adds the columns success rate, efficiency and effort (Bench-Push's; not in the paper)."""
+    head = "| method | environment | boxes | paper boxes | distance (m) | paper distance | seeds | episodes |"
+    extra = " success rate | efficiency | effort |" if task_metrics else ""
+    lines = [f"### {title}", "", head + extra, "|---" * (8 + 3 * task_metrics) + "|"]
     for r in rows:
+        task = "".join(f" {_mean_std(r.get(f'{m}_mean'), r.get(f'{m}_std'))} |" for m in TASK_METRICS)
         lines.append(
             f"| {r['method']} | {r['environment']} | {r['boxes_mean']:.2f} ± {r['boxes_std']:.2f} "
             f"| {r['paper_boxes_mean']:.2f} ± {r['paper_boxes_std']:.2f} "
             f"| {r['distance_mean']:.0f} ± {r['distance_std']:.0f} "
             f"| {r['paper_distance_mean']:.0f} ± {r['paper_distance_std']:.0f} | {r['seeds']} | {r['episodes']} |"
+            + (task if task_metrics else "")
         )
     if not rows:
-        lines.append("| (no runs given) | | | | | | | |")
+        lines.append("| (no runs given) | | | | | | | |" + " |" * (3 * task_metrics))
     lines += [
         "",
         f"Mean ± population std over the episodes of every training seed pooled ({episodes} per environment and "
         f"seed, eval seed {seed}); paper: /work/shared/paper/herd.tex, 20 episodes, one training run.",
     ]
+    if task_metrics:
+        lines.append(
+            "Success rate, efficiency and effort: Bench-Push's task-driven metrics per episode (fraction of boxes "
+            "delivered; minimum spanning tree over the robot start, delivered boxes and their nearest receptacle "
+            "points over odometry; needed over spent mass-distance), not reported by the paper; `-`: episodes "
+            "evaluated before they existed."
+        )
     if absent:
         lines.append(f"Not given (no runs): {'; '.join(absent)}.")
     return "\n".join(lines) + "\n"
 
 
-def csv_text(rows: Sequence[dict]) -> str:
+def _mean_std(mean: float | None, std: float | None) -> str:
+    return "-" if mean is None or std is None else f"{mean:.2f} ± {std:.2f}"
+
+
+def csv_text(rows: Sequence[dict], task_metrics: bool = False) -> str:
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(CSV_FIELDS), lineterminator="\n")
+    fields = [*CSV_FIELDS, *(TASK_FIELDS if task_metrics else ())]
+    writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
     return buf.getvalue()
@@ -499,10 +536,12 @@ def make_tables(
     curves: Sequence[str] = ("herd", "no_diffusion"),
     progress: bool = True,
     tables: Sequence[str] = ("table1", "table2"),
+    task_metrics: bool = False,
 ) -> dict[str, Any]:
     """Evaluate what is missing, write the tables, runs.json and curves.png to `out`; returns the pooled stats.
 
-    `tables` picks which of the two are written and printed (the quick start has only Table I's rows)."""
+    `tables` picks which of the two are written and printed (the quick start has only Table I's rows);
+    `task_metrics` adds Bench-Push's success rate, efficiency and effort as columns (default: the paper's)."""
     plans, notes = plan_runs(paths, episodes, seed, which, videos, overwrite, layouts)
     for note in notes:
         print(f"note: {note}", flush=True)
@@ -518,9 +557,9 @@ def make_tables(
     ):
         if stem not in tables:
             continue
-        rows = table_rows(pooled, experiments, envs)
-        text = markdown(title, rows, missing(pooled, experiments, envs), episodes, seed)
-        write_atomic(out / f"{stem}.csv", csv_text(rows))
+        rows = table_rows(pooled, experiments, envs, task_metrics)
+        text = markdown(title, rows, missing(pooled, experiments, envs), episodes, seed, task_metrics)
+        write_atomic(out / f"{stem}.csv", csv_text(rows, task_metrics))
         write_atomic(out / f"{stem}.md", text)
         texts.append(text)
     curve_notes = plot_curves(plans, curves, out / "curves.png") if curves else []
