@@ -111,8 +111,8 @@ def load_policy(
     """Rebuild the policy a checkpoint's config names, its components from the checkpoints that hold them.
 
     A component comes from, in order: `components` (e.g. `--component diffusion=FOLDER`), the config's
-    `policy.checkpoints`, or the checkpoint itself. One CheckpointError or ValueError names what is
-    missing or does not fit, before anything runs.
+    `policy.checkpoints` (entries the type does not use are ignored), or the checkpoint itself. One
+    CheckpointError or ValueError names what is missing or does not fit, before anything runs.
     """
     folder = resolve_checkpoint(checkpoint)
     state, config = load_checkpoint(folder)
@@ -121,10 +121,12 @@ def load_policy(
         spec = check_policy_type(name)
     except ValueError as err:
         raise CheckpointError(f"checkpoint {folder}: {err}") from None
-    given = {**((config.get("policy") or {}).get("checkpoints") or {}), **dict(components or {})}
-    unused = sorted(set(given) - set(spec.components))
+    unused = sorted(set(components or {}) - set(spec.components))
     if unused:
         raise ValueError(f"policy type {name!r} has no component(s) {unused}; it is built from {spec.components}")
+    # the run's own sources of parts this type does not use (a herd run's diffusion, evaluated as rrt) are ignored
+    stored = (config.get("policy") or {}).get("checkpoints") or {}
+    given = {**{k: v for k, v in stored.items() if k in spec.components}, **dict(components or {})}
     parts: dict[str, nn.Module] = {}
     sources: dict[str, Path] = {}
     for part in spec.components:
@@ -257,5 +259,25 @@ register_policy(
         _build_herd,
         "HeRD: greedy spatial Q actor; the shortest path where it pushes a box, else a diffusion path sampled "
         "for those envs only (env.low_level=herd; bound to its env by herd.policies.hierarchical.bind_env)",
+    )
+)
+
+
+# --- the RRT* baseline (reference §12; herd.policies.rrt_path, imported when used) ---
+def _build_rrt(parts: Mapping[str, nn.Module], config: dict, seed: int) -> TensorDictModuleBase:
+    from herd.policies.rrt_path import make_rrt_policy
+    from herd.policies.rrt_star import RRTStarSettings
+
+    return make_rrt_policy(make_qvalue_actor(parts["qnet"]), RRTStarSettings.from_dict(config.get("rrt")), seed)
+
+
+register_policy(
+    PolicyType(
+        "rrt",
+        ("qnet",),
+        _build_rrt,
+        "the RRT* baseline (reference §12): HeRD with an RRT* planner in place of diffusion; the Q actor picks the "
+        "pixel, the shortest path where it pushes a box, else RRT* on the world's c-space with the authors' push "
+        "costs for boxes (env.low_level=herd; bound to its env; the Q-network from a HeRD or SAM run)",
     )
 )

@@ -88,7 +88,7 @@ def test_unknown_policy_type_and_component_are_one_clear_error(tmp_path):
     with pytest.raises(
         CheckpointError,
         match="unknown policy type 'diffusionz'; registered: diffusion_path, greedy, herd, q_diffusion, random, "
-        "spatial_q",
+        "rrt, spatial_q",
     ):
         load_policy(folder)
     good = _save(tmp_path / "g", {"qnet": make_qnet("lite").state_dict()})
