@@ -1,16 +1,33 @@
 """The main job end to end on a CPU in minutes (`make run` = `python -m herd.quickstart`).
 
-Six stages, with the lite networks, shortened schedules and one small room (small_empty):
+Six stages, with the lite networks, short schedules and one small room (small_empty):
   1. train the high level: SAM (shortest-path low level, cumulative progress reward);
   2. collect scripted demonstrations (large_empty rooms, as the reference's demonstrations);
   3. train the diffusion low level on them;
   4. fine-tune HeRD from the SAM Q-network: max-box progress, step-distance penalty, the diffusion low
      level in the loop;
-  5. evaluate HeRD and SAM on the same seeded rooms (herd.tables: Table I's rows sam and herd);
-  6. print that table, with a GIF of each policy's first episode.
+  5. evaluate those two and the shipped full-schedule checkpoints (herd.evaluation.shipped: SAM, and HeRD
+     fine-tuned from it with the shipped diffusion low level; copied to OUT/shipped first, as nothing may
+     write into experiments/) on the same seeded rooms;
+  6. write one Table I: the quick rows, the shipped rows, the paper's numbers beside each; a GIF of each
+     policy's first episode and a side-by-side GIF (SAM | HeRD) of the shipped pair on one room.
 Each stage lives in its own folder under --out; running again resumes a stage that was stopped and skips
-one that is done. The schedules are for showing that the whole path works, not for the paper's numbers
-(experiments/ has the longer runs): `--scale` multiplies every training schedule.
+one that is done, and evaluations already made are reused. The quick schedules show that every stage
+trains for real, not the paper's numbers: the shipped rows show what the full schedules give, and
+`--scale` multiplies every training schedule. `--no-shipped` leaves the shipped rows out.
+
+Schedule FAST (issue 21, the default) against ISSUE_11 (issue 11's, `--schedule issue11`): ISSUE_11 took
+10.9 min on the 2-core CPU (experiments/quickstart/: SAM 336 s, demos 6, diffusion 120, HeRD 138,
+evaluation 54) and 23 min with the install on a fresh clone in issue 21's try, which asks for at most
+half of that: about 7 to 8 min for the job, now with two more rows to evaluate. Training costs the time,
+so FAST shortens every training stage, each still a real run that resumes: SAM 500 warm-up + 1,000
+learning steps (was 1,000 + 5,000; each learning step is a Double DQN update), the diffusion low level
+300 optimizer steps (was 1,000), HeRD 100 warm-up + 400 fine-tuning steps (was 200 + 1,500); the 300
+demonstration drives stay (6 s). The evaluation plays 5 episodes per policy (was 10): the two shipped
+rows take the place of the quick rows' second five episodes, and a shipped episode ends sooner (every
+box in about 100 steps). At ISSUE_11's stage rates FAST with its shipped rows is about a third of
+ISSUE_11's time: an estimate from those rates, not timed. The quick rows learn less than ISSUE_11's
+did; they show that every stage runs, the shipped rows what the stages give on their full schedules.
 """
 
 from __future__ import annotations
@@ -20,8 +37,12 @@ import json
 import shutil
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the stages import torch and the rest when they run: --help stays instant
+    from herd.evaluation.comparison import Group
 
 PROG = "python -m herd.quickstart"
 LAYOUT = "small_empty"
@@ -31,14 +52,17 @@ LAYOUT = "small_empty"
 class Schedule:
     """Training lengths of the stages (env steps for the DQN stages, optimizer steps for the diffusion one)."""
 
-    sam_steps: int = 5000  # after the uniform warm-up
-    sam_warmup: int = 1000  # the reference's learning_starts
+    sam_steps: int = 1000  # after the uniform warm-up
+    sam_warmup: int = 500  # learning_starts (the reference's: 1,000)
     demos: int = 300  # drives attempted
-    diffusion_steps: int = 1000
-    herd_steps: int = 1500  # after 200 warm-up steps at the fine-tuning epsilon
-    episodes: int = 10  # evaluation episodes per policy, on shared seeds
+    diffusion_steps: int = 300
+    herd_steps: int = 400  # after the warm-up at the fine-tuning epsilon
+    herd_warmup: int = 100
+    episodes: int = 5  # evaluation episodes per policy, on shared seeds
 
     def scaled(self, factor: float) -> Schedule:
+        """Every training length times `factor` (at least 1); the evaluation episodes as they are."""
+
         def grow(n: int) -> int:
             return max(1, round(n * factor))
 
@@ -48,8 +72,14 @@ class Schedule:
             grow(self.demos),
             grow(self.diffusion_steps),
             grow(self.herd_steps),
+            grow(self.herd_warmup),
             self.episodes,
         )
+
+
+FAST = Schedule()  # issue 21's default: the shipped rows included, aimed at under half of ISSUE_11's time
+ISSUE_11 = Schedule(5000, 1000, 300, 1000, 1500, 200, 10)  # issue 11's default: 10.9 min before the shipped rows
+SCHEDULES = {"fast": FAST, "issue11": ISSUE_11}
 
 
 COMMON = ("run.threads=1", "logger=csv")  # one thread: steadier on shared cores, same result on any core count
@@ -83,7 +113,7 @@ def stage_overrides(out: Path, s: Schedule) -> dict[str, list[str]]:
             f"policy.checkpoints.diffusion={diffusion}/checkpoints/best",
             "trainer.eps_init=0.1",  # fine-tuning: explore around the SAM policy, not from uniform
             "trainer.warmup=policy",  # ... also in the warm-up
-            "trainer.learning_starts=200",
+            f"trainer.learning_starts={s.herd_warmup}",
             "trainer.eps_steps=1000",
             f"trainer.total_steps={s.herd_steps}",
             "run.eval_every=0",
@@ -129,9 +159,78 @@ def collect_stage(out: Path, s: Schedule, progress: bool) -> None:
     done.write_text(f"{s.demos} drives attempted into {demos}\n")
 
 
-def run(out: Path, schedule: Schedule, progress: bool = True) -> dict:
-    """All six stages; returns {stage: seconds} and the pooled evaluation."""
-    from herd.evaluation.paper_tables import make_tables
+def steps_text(n: int) -> str:
+    """1500 -> '1.5k', 30199 -> '30k', 75 -> '75': a schedule in a table's method cell."""
+    if n < 1000:
+        return str(n)
+    if n < 10_000:
+        return f"{n / 1000:.1f}".removesuffix(".0") + "k"
+    return f"{round(n / 1000)}k"
+
+
+def quick_group(out: Path, s: Schedule) -> Group:
+    """The runs just trained: their last checkpoints (no periodic evaluation chose a best)."""
+    from herd.evaluation.comparison import Group
+
+    labels = {
+        "sam": f"SAM (quick, {steps_text(s.sam_warmup + s.sam_steps)} steps)",
+        "herd": f"HeRD (quick, SAM + {steps_text(s.herd_warmup + s.herd_steps)} steps fine-tuning)",
+    }
+    note = f"Quick rows: the runs this command trained ({out / 'sam'}, {out / 'herd'}), their last checkpoints."
+    return Group("quick", [out / "sam", out / "herd"], labels, which="last", curves=True, note=note)
+
+
+def shipped_group(out: Path) -> Group | None:
+    """The shipped checkpoints, copied into out/shipped; None (with a note) where the repository lacks them."""
+    from herd.evaluation import shipped
+    from herd.evaluation.comparison import Group
+
+    absent = shipped.missing()
+    if absent:
+        print(f"note: shipped rows left out: no checkpoint at {', '.join(absent)} (not a clone of the repository?)")
+        return None
+    runs = shipped.copy_shipped(out / "shipped")
+    labels = {s.name: s.label for s in shipped.ROWS}
+    return Group("shipped", [runs[s.name] for s in shipped.ROWS], labels, note=shipped.footnote(runs))
+
+
+def shipped_gif(group: Group, results: Path) -> Path | None:
+    """results/shipped_sam_vs_herd.gif: the shipped SAM and HeRD on the first room, side by side, shrunk."""
+    from herd.evaluation.paper_tables import videos_of
+    from herd.evaluation.side_by_side import side_by_side
+
+    target = results / "shipped_sam_vs_herd.gif"
+    gifs = {p.experiment: [g for g in videos_of(p.out_dir) if g.endswith("_ep00.gif")] for p in group.plans}
+    if not all(gifs.get(name) for name in ("sam", "herd")):
+        print(f"note: {target.name} not written: the shipped evaluations hold no GIF of episode 0")
+        return None
+    sources = [gifs["sam"][0], gifs["herd"][0]]
+    if not target.is_file() or target.stat().st_mtime < max(Path(g).stat().st_mtime for g in sources):
+        side_by_side(sources, ["SAM (shipped)", "HeRD (shipped)"], target)  # made again only when they are new
+    return target
+
+
+def next_steps(out: Path) -> list[str]:
+    """The three commands a newcomer runs next, with what each does."""
+    runs = out / "shipped" if (out / "shipped" / "herd").is_dir() else out  # the quick runs with --no-shipped
+    kind = "shipped" if runs != out else "quick"
+    herd = f"{runs}/herd/checkpoints/best" if kind == "shipped" else f"{out}/herd"
+    return [
+        f"# HeRD on the paper's schedule (60k steps on large rooms; hours on a CPU), the {kind} diffusion low level:",
+        f"python -m herd.train +experiment=herd policy.checkpoints.diffusion={runs}/diffusion/checkpoints/best"
+        " run.collector=overlap",
+        f"# evaluate a checkpoint (the {kind} HeRD) on 20 seeded rooms, beside random goals:",
+        f"python -m herd.evaluate {herd} --episodes 20 --baseline random --out {out}/eval_herd",
+        "# a sweep, SAM on two rooms x two training seeds (hydra/launcher=joblib: side by side), and its table:",
+        "python -m herd.train -m +experiment=sam env=small_empty,small_columns seed=0,1 run.threads=1"
+        " && python -m herd.tables runs/sam/* --out results/tables",
+    ]
+
+
+def run(out: Path, schedule: Schedule, progress: bool = True, with_shipped: bool = True) -> dict:
+    """All six stages; returns {stage: seconds} and the table's rows."""
+    from herd.evaluation.comparison import evaluate_groups, rows_of, write_comparison
+    from herd.evaluation.paper_tables import TablesError
 
     overrides = stage_overrides(out, schedule)
     times: dict[str, float] = {}
@@ -151,29 +250,41 @@ def run(out: Path, schedule: Schedule, progress: bool = True) -> dict:
             if not result.get("finished"):
                 raise SystemExit(f"{PROG}: stage {name} stopped before its end; run again to resume it")
         times[name] = time.perf_counter() - started
-    print(
-        f"[5/6] evaluate HeRD and SAM on the same {schedule.episodes} seeded {LAYOUT} rooms, "
-        "[6/6] then the table (and a GIF of each policy's first episode)",
-        flush=True,
-    )
+    started = time.perf_counter()
+    groups = [quick_group(out, schedule)]
+    which = "HeRD and SAM"
+    if with_shipped:
+        print(f"copying the shipped checkpoints to {out / 'shipped'}", flush=True)
+        group = shipped_group(out)
+        if group is not None:
+            groups.append(group)
+            which = "the quick and the shipped HeRD and SAM"
+    print(f"[5/6] evaluate {which} on the same {schedule.episodes} seeded {LAYOUT} rooms", flush=True)
+    try:
+        notes = evaluate_groups(groups, schedule.episodes, seed=1, videos=1, layouts=[LAYOUT], progress=progress)
+    except TablesError as err:
+        raise SystemExit(f"{PROG}: error: {err} (or use another --out)") from None
+    times["evaluate"] = time.perf_counter() - started
     started = time.perf_counter()
     results = out / "results"
-    pooled = make_tables(
-        [out / "sam", out / "herd"],
-        results,
-        episodes=schedule.episodes,
-        seed=1,
-        which="last",
-        videos=1,
-        layouts=[LAYOUT],
-        curves=("sam", "herd"),
-        progress=progress,
-        tables=("table1",),
-    )
-    times["evaluate"] = time.perf_counter() - started
+    print("[6/6] one table of every row, with the paper's numbers, and the GIFs", flush=True)
+    text = write_comparison(groups, results, schedule.episodes, seed=1, layouts=[LAYOUT], notes=notes)
+    gif = shipped_gif(groups[1], results) if len(groups) > 1 else None
+    times["table"] = time.perf_counter() - started
     (results / "stage_seconds.json").write_text(json.dumps({k: round(v, 1) for k, v in times.items()}, indent=1))
+    print("\n" + text)
+    print(f"results in {results}:")
+    print("  table1.md, table1.csv   the table above; runs.json: which checkpoint and eval folder gave each row")
+    if gif is not None:
+        print(f"  {gif.name}  SAM | HeRD, shipped, on the first room")
+    if (results / "curves.png").is_file():
+        print("  curves.png   boxes per training episode of the quick runs")
+    print("  stage_seconds.json   how long each stage took")
+    print(f"stages in {out}/{{sam,demos,diffusion,herd}}; each run's evaluation and GIF in its eval/ folder", end="")
+    print(f"; the shipped copies in {out / 'shipped'}" if len(groups) > 1 else "")
     print("stage times (s): " + ", ".join(f"{k} {v:.0f}" for k, v in times.items()))
-    return {"seconds": times, "pooled": pooled}
+    print("next:\n" + "\n".join(f"  {line}" for line in next_steps(out)))
+    return {"seconds": times, "rows": rows_of(groups, [LAYOUT])}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -183,17 +294,23 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--out", type=Path, default=Path("runs/quickstart"), help="stage folders (default: %(default)s)"
     )
+    parser.add_argument(
+        "--schedule", choices=sorted(SCHEDULES), default="fast", help="the training lengths (default: %(default)s)"
+    )
     parser.add_argument("--scale", type=float, default=1.0, help="multiply every training schedule (default: 1)")
-    parser.add_argument("--episodes", type=int, default=Schedule.episodes, help="evaluation episodes per policy")
+    parser.add_argument("--episodes", type=int, help=f"evaluation episodes per policy (default: {FAST.episodes})")
+    parser.add_argument("--no-shipped", action="store_true", help="leave the shipped checkpoints' rows out")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
     if args.scale <= 0:
         parser.error(f"--scale must be positive, got {args.scale}")
-    if args.episodes < 1:
+    if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
-    schedule = Schedule(episodes=args.episodes).scaled(args.scale)
+    schedule = SCHEDULES[args.schedule].scaled(args.scale)
+    if args.episodes is not None:
+        schedule = replace(schedule, episodes=args.episodes)
     started = time.perf_counter()
-    run(args.out, schedule, progress=not args.no_progress)
+    run(args.out, schedule, progress=not args.no_progress, with_shipped=not args.no_shipped)
     print(f"quick start done in {(time.perf_counter() - started) / 60:.1f} min; results in {args.out / 'results'}")
 
 
