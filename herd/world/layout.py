@@ -20,7 +20,11 @@ import numpy as np
 from herd.world.config import RECEPTACLE_SIZE, ROBOT_LENGTH, ROBOT_RADIUS, ROBOT_WIDTH
 
 LAYOUT_NAMES = ("small_empty", "small_columns", "large_columns", "large_divider", "large_empty")
-MIXED_LAYOUTS = {"large_mixed": ("large_columns", "large_divider")}  # training layout: one member per reset
+# Training layouts: one member per reset. small_mixed is the reference's generalized training as committed
+# (HERD_REFERENCE.md §17, experiments/herd_learning/reference_variants.md): the large layouts' obstacle
+# rules drawn in the room of its default small_columns config, 10 x 5 m with 10 boxes (quirk 4).
+MIXED_LAYOUTS = {"large_mixed": ("large_columns", "large_divider"), "small_mixed": ("large_columns", "large_divider")}
+MIXED_ROOM = {"small_mixed": "small"}  # mixed layouts whose room size is fixed, whatever member is drawn
 
 ROOM_LENGTH = 10.0
 ROOM_WIDTH = {"small": 5.0, "large": 10.0}
@@ -93,12 +97,14 @@ def resolve_layout_name(name: str, rng: np.random.RandomState) -> str:
 def sample_layout(name: str, rng: np.random.RandomState) -> Layout:
     """Draw one room for layout `name` (concrete or mixed) from `rng`, in the reference draw order.
 
-    Room size and box count follow the layout drawn for this reset (fix of reference quirk 4).
+    Room size and box count follow the layout drawn for this reset (fix of reference quirk 4), except in a
+    mixed layout of MIXED_ROOM, whose room is fixed (the quirk itself, as the reference's code runs).
     """
     if not isinstance(rng, np.random.RandomState):
         raise ValueError(f"rng must be a numpy.random.RandomState, got {type(rng).__name__}")
+    fixed_room = MIXED_ROOM.get(name)
     name = resolve_layout_name(name, rng)
-    size = name.split("_")[0]
+    size = fixed_room or name.split("_")[0]
     length, width = ROOM_LENGTH, ROOM_WIDTH[size]
 
     receptacle_center = np.array([length / 2 - RECEPTACLE_SIZE / 2, width / 2 - RECEPTACLE_SIZE / 2])

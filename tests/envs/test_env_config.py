@@ -30,6 +30,7 @@ def test_one_env_group_file_per_layout():
         "large_divider",
         "large_empty",
         "large_mixed",
+        "small_mixed",
     }
     assert {p.stem for p in (CONF / "env").glob("*.yaml")} == {*LAYOUTS, "_world"}
 

@@ -8,6 +8,7 @@ from torchrl.data import Categorical, Composite
 from torchrl.envs.utils import check_env_specs
 
 from herd.envs import LAYOUTS, REWARD_TERMS, STEP_KEYS, make_env
+from herd.world.layout import MIXED_LAYOUTS
 
 # key: (shape, dtype) of every observation-side output, at reset and under "next" after a step.
 OUTPUTS = {
@@ -82,4 +83,4 @@ def test_check_env_specs_and_short_rollout_for_every_layout(layout, fixed_action
     assert rollout.batch_size == (4,)
     assert rollout["next", "observation"].shape == (4, 4, 96, 96)
     assert (rollout["next", "boxes_total"].diff(dim=0) >= 0).all()
-    assert env.world.layout.name in ((layout,) if layout != "large_mixed" else ("large_columns", "large_divider"))
+    assert env.world.layout.name in MIXED_LAYOUTS.get(layout, (layout,))

@@ -273,7 +273,7 @@ def test_determinism_and_stream_continuation():
 
 
 def test_mixed_layout():
-    assert MIXED_LAYOUTS == {"large_mixed": ("large_columns", "large_divider")}
+    assert MIXED_LAYOUTS["large_mixed"] == MIXED_LAYOUTS["small_mixed"] == ("large_columns", "large_divider")
     names = set()
     for lay in layouts("large_mixed", range(40)):
         names.add(lay.name)
@@ -308,3 +308,13 @@ def test_unknown_layout_raises(bad):
 def test_bad_rng_raises():
     with pytest.raises(ValueError, match="RandomState"):
         sample_layout("small_empty", np.random.default_rng(0))
+
+
+def test_small_mixed_draws_the_large_obstacle_rules_in_the_small_room():
+    drawn = [sample_layout("small_mixed", np.random.RandomState(seed)) for seed in range(40)]
+    assert {layout.name for layout in drawn} == {"large_columns", "large_divider"}
+    assert all(layout.room_width == 5.0 and layout.num_boxes == 10 for layout in drawn)
+    assert any(layout.divider is not None for layout in drawn)
+    # the large rooms keep their own size and box count
+    large = sample_layout("large_mixed", np.random.RandomState(0))
+    assert large.room_width == 10.0 and large.num_boxes == 20
