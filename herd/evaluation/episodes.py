@@ -21,7 +21,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.record import VideoRecorder
 
 from herd.envs import make_env
-from herd.evaluation.episode_tracker import EpisodeTracker
+from herd.evaluation.episode_tracker import DIAGNOSTIC_COLUMNS, EpisodeTracker
 from herd.evaluation.task_metrics import TASK_COLUMNS
 from herd.policies.binding import bind_env, required_low_level
 from herd.world.render import VideoWriter
@@ -30,7 +30,7 @@ Policy = Callable[[TensorDictBase], TensorDictBase]
 METRICS = ("boxes", "distance", "steps", "reward")
 # summarised where every row has them (rows written before a column existed lack it); odometry goes
 # beside distance in summary.json, the rest after the METRICS
-OPTIONAL_METRICS = ("odometry", *TASK_COLUMNS)
+OPTIONAL_METRICS = ("odometry", *TASK_COLUMNS, *DIAGNOSTIC_COLUMNS)
 
 
 def layout_digest(layout: Any) -> str:
@@ -57,7 +57,9 @@ def run_episodes(
     video_step: int = 0,
 ) -> list[dict[str, Any]]:
     """One row per episode: boxes delivered, robot distance, odometry, steps, reward, success, then the
-    task-driven metrics (herd.evaluation.task_metrics: success_rate, efficiency, effort); `on_episode` after each.
+    task-driven metrics (herd.evaluation.task_metrics: success_rate, efficiency, effort) and the diagnostics
+    of issue 20 (herd.evaluation.episode_tracker: each `reward_<term>` summed, `stall_steps`,
+    `near_goal_steps`); `on_episode` after each.
 
     The first `videos` episodes are rendered: to GIFs in `video_dir` and, given a TorchRL logger, through
     TorchRL's VideoRecorder to that logger (`video/<policy>_<layout>_epNN` at `video_step`).
@@ -81,7 +83,7 @@ def run_episodes(
             tracker = EpisodeTracker(env.world)
             for _ in range(max_steps):
                 td = policy(td)
-                tracker.before_step()
+                tracker.before_step(td)
                 td = env.step(td)
                 nxt = td["next"]
                 totals["steps"] += 1

@@ -101,6 +101,9 @@ CSV_FIELDS = (
     "paper_boxes_std",
     "paper_distance_mean",
     "paper_distance_std",
+    "odometry_mean",  # after the paper's columns: the CSV's earlier order stays
+    "odometry_std",
+    "odometry_per_seed",
 )
 TASK_FIELDS = tuple(f"{m}_{stat}" for m in TASK_METRICS for stat in ("mean", "std"))  # CSV, with task_metrics
 
@@ -333,10 +336,13 @@ def pool(plans: Sequence[RunPlan]) -> dict[str, dict[str, dict[str, Any]]]:
                 values = np.array([float(r[metric]) for _, rows in seeds for r in rows])
                 stats[f"{metric}_mean"], stats[f"{metric}_std"] = float(values.mean()), float(values.std())
                 stats[f"{metric}_per_seed"] = [float(np.mean([float(r[metric]) for r in rows])) for _, rows in seeds]
-            for metric in TASK_METRICS:  # episodes evaluated before these columns existed lack them
+            for metric in ("odometry", *TASK_METRICS):  # episodes evaluated before a column existed lack it
                 values = _column([r for _, rows in seeds for r in rows], metric)
                 if values is not None:
                     stats[f"{metric}_mean"], stats[f"{metric}_std"] = float(values.mean()), float(values.std())
+            per_seed = [_column(rows, "odometry") for _, rows in seeds]
+            if all(v is not None for v in per_seed):
+                stats["odometry_per_seed"] = [float(v.mean()) for v in per_seed]
             out.setdefault(experiment, {})[layout] = stats
     return out
 
@@ -380,6 +386,9 @@ def table_rows(
                     "paper_boxes_std": paper[1],
                     "paper_distance_mean": paper[2],
                     "paper_distance_std": paper[3],
+                    "odometry_mean": s.get("odometry_mean"),
+                    "odometry_std": s.get("odometry_std"),
+                    "odometry_per_seed": ";".join(f"{v:.4f}" for v in s.get("odometry_per_seed", [])),
                     **({k: s.get(k) for k in TASK_FIELDS} if task_metrics else {}),
                 }
             )
@@ -404,24 +413,29 @@ def markdown(
     """One table in Markdown: ours beside the paper's, a footnote with the protocol and what was not given.
 
     `task_metrics` adds the columns success rate, efficiency and effort (Bench-Push's; not in the paper)."""
-    head = "| method | environment | boxes | paper boxes | distance (m) | paper distance | seeds | episodes |"
+    head = "| method | environment | boxes | paper boxes | distance (m) | paper distance | odometry (m) | seeds "
+    head += "| episodes |"
     extra = " success rate | efficiency | effort |" if task_metrics else ""
-    lines = [f"### {title}", "", head + extra, "|---" * (8 + 3 * task_metrics) + "|"]
+    lines = [f"### {title}", "", head + extra, "|---" * (9 + 3 * task_metrics) + "|"]
     for r in rows:
         task = "".join(f" {_mean_std(r.get(f'{m}_mean'), r.get(f'{m}_std'))} |" for m in TASK_METRICS)
         lines.append(
             f"| {r['method']} | {r['environment']} | {r['boxes_mean']:.2f} ± {r['boxes_std']:.2f} "
             f"| {r['paper_boxes_mean']:.2f} ± {r['paper_boxes_std']:.2f} "
             f"| {r['distance_mean']:.0f} ± {r['distance_std']:.0f} "
-            f"| {r['paper_distance_mean']:.0f} ± {r['paper_distance_std']:.0f} | {r['seeds']} | {r['episodes']} |"
+            f"| {r['paper_distance_mean']:.0f} ± {r['paper_distance_std']:.0f} "
+            f"| {_mean_std(r.get('odometry_mean'), r.get('odometry_std'), 0)} | {r['seeds']} | {r['episodes']} |"
             + (task if task_metrics else "")
         )
     if not rows:
-        lines.append("| (no runs given) | | | | | | | |" + " |" * (3 * task_metrics))
+        lines.append("| (no runs given) | | | | | | | | |" + " |" * (3 * task_metrics))
     lines += [
         "",
         f"Mean ± population std over the episodes of every training seed pooled ({episodes} per environment and "
         f"seed, eval seed {seed}); paper: /work/shared/paper/herd.tex, 20 episodes, one training run.",
+        "Distance: the reference's chord sum (per step, from each planned waypoint to where the robot stopped), "
+        "what the paper reports; odometry: the integrated length of the path the robot drove (not in the paper; "
+        "`-`: episodes evaluated before it was recorded).",
     ]
     if task_metrics:
         lines.append(
@@ -435,8 +449,8 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-def _mean_std(mean: float | None, std: float | None) -> str:
-    return "-" if mean is None or std is None else f"{mean:.2f} ± {std:.2f}"
+def _mean_std(mean: float | None, std: float | None, digits: int = 2) -> str:
+    return "-" if mean is None or std is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
 def csv_text(rows: Sequence[dict], task_metrics: bool = False) -> str:

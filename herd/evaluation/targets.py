@@ -8,7 +8,8 @@ Per environment it reports HeRD minus SAM in boxes and distance with two standar
 (how sure the means are for these trained policies) and over training seeds (how sure they are for the
 method; only where both rows have at least 2 seeds), the metres driven per delivered box, HeRD against the
 paper's HeRD row, and, for Table II, each ablation minus HeRD beside the paper's difference and how many
-pairs of methods order by distance as the paper's do.
+pairs of methods order by distance as the paper's do. "Distance" is the reference's chord sum (what the
+paper reports); the odometry (the integrated path length) is shown beside it where the tables have it.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ class Cell:
     episodes: int
     boxes_per_seed: tuple[float, ...]
     distance_per_seed: tuple[float, ...]
+    odometry_mean: float | None = None  # None: a table written before odometry was a column
 
     def mean(self, metric: str) -> float:
         return getattr(self, f"{metric}_mean")
@@ -80,6 +82,7 @@ def read_cells(tables_dir: Path) -> dict[tuple[str, str], Cell]:
                         episodes=int(row["episodes"]),
                         boxes_per_seed=tuple(float(v) for v in row["boxes_per_seed"].split(";")),
                         distance_per_seed=tuple(float(v) for v in row["distance_per_seed"].split(";")),
+                        odometry_mean=float(row["odometry_mean"]) if row.get("odometry_mean") else None,
                     )
                 except (KeyError, ValueError) as err:
                     raise TargetsError(f"{path}: a row is not a herd.tables row ({err!r})") from err
@@ -102,6 +105,10 @@ def per_box(cell: Cell) -> float:
     return cell.distance_mean / cell.boxes_mean if cell.boxes_mean > 0 else math.inf
 
 
+def _metres(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f}"
+
+
 def against_baseline(cells: dict, ours: str = "herd", baseline: str = "sam") -> list[dict]:
     """Per environment with both rows: the differences, per-box distance, and whether each target is met."""
     out = []
@@ -116,6 +123,7 @@ def against_baseline(cells: dict, ours: str = "herd", baseline: str = "sam") -> 
                 "boxes": boxes,
                 "distance": distance,
                 "per_box": (per_box(a), per_box(b)),
+                "odometry": (a.odometry_mean, b.odometry_mean),
                 "boxes_met": boxes["diff"] >= 0,
                 "distance_met": distance["diff"] < 0,
                 "seeds": (len(a.boxes_per_seed), len(b.boxes_per_seed)),
@@ -179,31 +187,32 @@ def markdown(by_seed: dict[str, dict]) -> str:
             "Target: per environment, HeRD delivers at least as many boxes as SAM and drives less.",
             "",
             "| environment | seeds HeRD / SAM | boxes HeRD − SAM | distance HeRD − SAM (m) | m per box HeRD / SAM "
-            "| boxes | distance |",
-            "|---|---|---|---|---|---|---|",
+            "| odometry HeRD / SAM (m) | boxes | distance |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for c in comparison:
+            odometry = f"{_metres(c['odometry'][0])} / {_metres(c['odometry'][1])}"
             lines.append(
                 f"| {ENV_TITLES[c['environment']]} | {c['seeds'][0]} / {c['seeds'][1]} | {_signed(c['boxes'], 2)} "
-                f"| {_signed(c['distance'], 0)} | {c['per_box'][0]:.0f} / {c['per_box'][1]:.0f} "
+                f"| {_signed(c['distance'], 0)} | {c['per_box'][0]:.0f} / {c['per_box'][1]:.0f} | {odometry} "
                 f"| {'met' if c['boxes_met'] else 'missed'} | {'met' if c['distance_met'] else 'missed'} |"
             )
         if not comparison:
-            lines.append("| (no environment has both HeRD and SAM) | | | | | | |")
+            lines.append("| (no environment has both HeRD and SAM) | | | | | | | |")
         met = (sum(c["boxes_met"] for c in comparison), sum(c["distance_met"] for c in comparison))
         lines += ["", f"Boxes met in {met[0]} of {len(comparison)}, distance in {met[1]} of {len(comparison)}.", ""]
         lines += [
             "HeRD against the paper's HeRD row:",
             "",
-            "| environment | boxes (paper) | distance m (paper) |",
-            "|---|---|---|",
+            "| environment | boxes (paper) | distance m (paper) | odometry m |",
+            "|---|---|---|---|",
         ]
         for env in ENVIRONMENTS:
             cell = cells.get(("herd", env))
             if cell is not None:
                 p = PAPER["herd"][env]
                 boxes, distance = f"{cell.boxes_mean:.2f} ({p[0]:.2f})", f"{cell.distance_mean:.0f} ({p[2]:.0f})"
-                lines.append(f"| {ENV_TITLES[env]} | {boxes} | {distance} |")
+                lines.append(f"| {ENV_TITLES[env]} | {boxes} | {distance} | {_metres(cell.odometry_mean)} |")
         lines += ablation_lines(cells)
         lines += ["", "Table II, order by distance against the paper's (pairs of methods with rows here):", ""]
         for env in ENVIRONMENTS:
@@ -215,6 +224,11 @@ def markdown(by_seed: dict[str, dict]) -> str:
     lines.append(
         "Standard errors of a difference: `episodes` from the pooled episodes' std (these trained policies); "
         "`seeds` from the spread of the training seeds' means (the method; shown where both rows have 2 or more)."
+    )
+    lines.append(
+        "Distance: the reference's chord sum (per step, from each planned waypoint to where the robot stopped), "
+        "what the paper reports and every target here uses; odometry: the integrated path length driven, mean "
+        "per episode (`-`: tables written before it was a column)."
     )
     return "\n".join(lines) + "\n"
 

@@ -79,7 +79,7 @@ def efficiency(robot_start: np.ndarray, delivered_starts: np.ndarray, receptacle
         return 0.0
     goals = np.array([nearest_polygon_point(s, receptacle) for s in starts])
     points = np.vstack([np.asarray(robot_start, dtype=float)[:2], starts, goals])
-    return mst_length(points) / odometry
+    return float(mst_length(points) / odometry)
 
 
 def effort(
@@ -105,8 +105,8 @@ def effort(
         raise ValueError(f"one value per box: {len(starts)} centroids, {len(mask)} flags, {len(moved)}, {len(areas)}")
     robot = robot_mass * odometry
     needed = sum(
-        area * float(np.hypot(*(nearest_polygon_point(s, receptacle) - s)))
+        float(area) * float(np.hypot(*(nearest_polygon_point(s, receptacle) - s)))
         for s, area in zip(starts[mask], areas[mask], strict=True)
     )
     spent = robot + float(np.sum(areas * moved))
-    return (robot + needed) / spent if spent > 0 else 0.0
+    return float((robot + needed) / spent) if spent > 0 else 0.0

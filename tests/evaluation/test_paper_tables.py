@@ -193,3 +193,28 @@ def test_a_negative_thread_count_is_refused(tmp_path, capsys):
 
 def test_the_curves_legend_counts_seeds_in_english():
     assert [seed_count(n) for n in (1, 2, 5)] == ["1 seed", "2 seeds", "5 seeds"]
+
+
+def test_odometry_stands_beside_distance_and_older_episodes_show_a_dash():
+    from herd.evaluation.paper_tables import CSV_FIELDS, csv_text, markdown, table_rows
+
+    def plan(name: str, rows: list[dict]) -> RunPlan:
+        config = {"name": name, "seed": 0, "env": {"layout": "large_mixed"}}
+        return RunPlan(Path(name), Path("c"), config, ["small_empty"], Path("e"), rows=rows)
+
+    new = [
+        {"layout": "small_empty", "boxes": "5", "distance": d, "odometry": o}
+        for d, o in (("90", "110"), ("110", "150"))
+    ]
+    old = [{"layout": "small_empty", "boxes": "9", "distance": "90"}]  # an episodes.csv from before the column
+    pooled = pool([plan("herd", new), plan("sam", old)])
+    assert pooled["herd"]["small_empty"]["odometry_mean"] == pytest.approx(130.0)
+    assert pooled["herd"]["small_empty"]["odometry_per_seed"] == [130.0]
+    rows = table_rows(pooled, ("sam", "herd"), ("small_empty",))
+    assert list(CSV_FIELDS[-3:]) == ["odometry_mean", "odometry_std", "odometry_per_seed"]  # appended
+    assert csv_text(rows).splitlines()[2].endswith(",130.0,20.0,130.0000")
+    text = markdown("T", rows, [], 2, 1)
+    assert "| distance (m) | paper distance | odometry (m) | seeds |" in text
+    assert "| 100 ± 10 | 115 ± 23 | 130 ± 20 | 1 | 2 |" in text  # HeRD
+    assert "| 90 ± 0 | 219 ± 76 | - | 1 | 1 |" in text  # SAM, held from before
+    assert "chord sum" in text and "integrated length" in text

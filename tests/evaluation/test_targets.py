@@ -105,3 +105,15 @@ def test_a_foreign_csv_is_named(tmp_path):
     (tmp_path / "table1.csv").write_text("experiment,environment\nsam,Nowhere\n")
     with pytest.raises(targets.TargetsError, match="not a herd.tables row"):
         targets.read_cells(tmp_path)
+
+
+def test_the_odometry_is_shown_beside_distance_where_the_tables_have_it(tmp_path):
+    out = tmp_path / "tables"
+    out.mkdir()
+    herd, sam = row("herd", "small_empty", [9.5], [200.0]), row("sam", "small_empty", [9.0], [300.0])
+    herd["odometry_mean"] = 260.0  # SAM's row from an older table: no odometry
+    (out / "table1.csv").write_text(csv_text([sam, herd]))
+    text = targets.markdown({"seed 1": targets.read_cells(out)})
+    assert "| odometry HeRD / SAM (m) |" in text and "| 260 / - |" in text
+    assert "| SmallEmpty | 9.50 (10.00) | 200 (115) | 260 |" in text
+    assert "chord sum" in text and "integrated path length" in text

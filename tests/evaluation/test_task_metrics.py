@@ -1,4 +1,5 @@
-"""Bench-Push's task-driven metrics: each against a hand-computed episode, then the tracker on the world."""
+"""Bench-Push's task-driven metrics and issue 20's diagnostics: each against a hand-computed episode, then the
+tracker on the world and through run_episodes."""
 
 import math
 from types import SimpleNamespace
@@ -6,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from herd.evaluation.episode_tracker import EpisodeTracker
+from herd.evaluation.episode_tracker import DIAGNOSTIC_COLUMNS, EpisodeTracker
 from herd.evaluation.task_metrics import (
     TASK_COLUMNS,
     efficiency,
@@ -15,6 +16,7 @@ from herd.evaluation.task_metrics import (
     nearest_polygon_point,
     success_rate,
 )
+from herd.world.rewards import TERMS
 
 # a 1 m square receptacle at [2, 3] x [2, 3]; the robot starts at the origin
 RECEPTACLE = np.array([(2.0, 2.0), (2.0, 3.0), (3.0, 3.0), (3.0, 2.0)])
@@ -85,26 +87,54 @@ class _Scene:
         self.boxes.pop(i), self.box_ids.pop(i)
 
 
+def _world(scene):
+    """A stand-in for BoxDeliveryWorld with what the tracker reads: a 10 m room, the robot at the origin."""
+    layout = SimpleNamespace(receptacle=RECEPTACLE, room_length=10.0, room_width=10.0)
+    config = SimpleNamespace(
+        reward=SimpleNamespace(non_movement_dist=0.05), controller=SimpleNamespace(waypoint_moving_threshold=0.6)
+    )
+    return SimpleNamespace(scene=scene, robot_pose=np.array([0.0, 0.0, 0.0]), layout=layout, config=config)
+
+
+def _next(odometry, chord, **terms):
+    return {"odometry": odometry, "robot_distance": chord, "reward_terms": {t: terms.get(t, 0.0) for t in TERMS}}
+
+
+CENTRE, CORNER = 48 * 96 + 48, 0  # the robot's own pixel (goal 0 m away) and the map's corner (7.07 m)
+
+
 def test_the_tracker_gives_the_hand_computed_episode():
     """Two boxes; step 1 moves both, step 2 delivers box 0 (its motion up to removal counts)."""
     scene = _Scene(STARTS)
-    world = SimpleNamespace(scene=scene, robot_pose=np.array([0.0, 0.0, 0.0]), layout=SimpleNamespace())
-    world.layout.receptacle = RECEPTACLE
-    tracker = EpisodeTracker(world)
-    tracker.before_step()
+    tracker = EpisodeTracker(_world(scene))
+    tracker.before_step({"action": CORNER})
     scene.boxes[0].position, scene.boxes[1].position = (2.0, 1.0), (0.5, 2.5)  # 1 m and 0.5 m
-    tracker.after_step({"odometry": 3.0})
-    tracker.before_step()
+    tracker.after_step(_next(3.0, 2.5, progress=0.3, step_distance=-0.06))
+    tracker.before_step({"action": CENTRE})
     scene.boxes[0].position = (2.5, 2.5)  # 0.5, 1.5 further: sqrt(2.5) m, then delivered
     scene.remove(0)
-    tracker.after_step({"odometry": 5.0})
+    tracker.after_step(_next(5.0, 0.01, progress=0.1, delivery=1.0, non_movement=-0.25))
     cols = tracker.columns()
-    assert tuple(cols) == TASK_COLUMNS
+    assert tuple(cols) == (*TASK_COLUMNS, *DIAGNOSTIC_COLUMNS)
     assert cols["success_rate"] == 0.5
     assert cols["efficiency"] == pytest.approx(4.0 / 8.0)
     area = 0.44**2
     moved = 1.0 + math.sqrt(2.5) + 0.5
     assert cols["effort"] == pytest.approx((8.0 + area * 2.0) / (8.0 + area * moved))
+    assert cols["reward_progress"] == pytest.approx(0.4) and cols["reward_delivery"] == 1.0
+    assert (cols["reward_step_distance"], cols["reward_non_movement"], cols["reward_collision"]) == (-0.06, -0.25, 0)
+    assert cols["stall_steps"] == 1  # step 2's 0.01 m chord
+    assert cols["near_goal_steps"] == 1  # step 2's own pixel; step 1's corner is 7 m away
+
+
+def test_a_goal_clipped_to_the_wall_counts_as_near():
+    """The corner pixel from a robot 0.3 m from two walls: its goal is clipped to within the arrival radius."""
+    world = _world(_Scene(np.zeros((0, 2))))
+    world.robot_pose = np.array([4.7, 4.7, 0.0])  # facing +x: the corner pixel is ahead-left, out of the room
+    tracker = EpisodeTracker(world)
+    tracker.before_step({"action": CORNER})
+    tracker.after_step(_next(0.0, 0.0))
+    assert tracker.columns()["near_goal_steps"] == 1
 
 
 def test_the_tracker_counts_a_delivered_box_up_to_its_removal_in_the_real_world():
@@ -121,9 +151,9 @@ def test_the_tracker_counts_a_delivered_box_up_to_its_removal_in_the_real_world(
     world._box_dist = world._box_distances()
     scene.set_robot_pose(1.2, 1.75, 0.0)
     tracker = EpisodeTracker(world)
-    tracker.before_step()
+    tracker.before_step({})  # no pixel: the step follows a path
     r = world.step(path=np.array([[1.2, 1.75], [5.0, 1.75]]))
-    tracker.after_step({"odometry": r.odometry})
+    tracker.after_step({"odometry": r.odometry, "robot_distance": r.robot_distance, "reward_terms": r.reward_terms})
     assert r.boxes_delivered == 1 and list(tracker.delivered) == [True, False]
     assert tracker.moved.sum() == pytest.approx(r.box_displacement, abs=1e-9)
     assert tracker.moved[0] > 0.5  # pushed in, not left where it was
@@ -145,9 +175,14 @@ def test_a_short_real_episode_has_the_task_columns_in_range():
     assert 0.0 <= row["success_rate"] <= 1.0 and row["success_rate"] == row["boxes"] / 10
     assert 0.0 <= row["efficiency"] <= 1.5  # an MST is no bound on a pushing route, but near one
     assert 0.0 < row["effort"] <= 1.0  # the robot drove: its own term is above 0
+    assert all(type(row[k]) is float for k in TASK_COLUMNS)  # plain floats: csv and json write them alike
+    assert keys[-len(DIAGNOSTIC_COLUMNS) :] == list(DIAGNOSTIC_COLUMNS)
+    assert sum(row[f"reward_{t}"] for t in TERMS) == pytest.approx(row["reward"], abs=1e-5)
+    assert 0 <= row["stall_steps"] <= row["steps"] and 0 <= row["near_goal_steps"] <= row["steps"]
     s = summarise([row])["policy"]["small_empty"]
     assert s["effort_mean"] == row["effort"] and s["effort_std"] == 0.0
     assert list(s).index("odometry_mean") == list(s).index("distance_std") + 1  # beside distance
+    assert s["stall_steps_mean"] == row["stall_steps"] and "reward_progress_mean" in s
 
 
 def test_the_tables_show_the_task_metrics_only_when_asked_and_a_dash_for_older_episodes():
