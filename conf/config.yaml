@@ -14,7 +14,9 @@ seed: 0  # first env reset seed; parallel workers take the next seeds of TorchRL
 device: auto  # auto | cpu | cuda
 policy:  # what this run's checkpoints act as, rebuilt by herd.policies.registry (recorded in config.json)
   type: spatial_q  # spatial_q: the greedy spatial Q actor with the env's low level
-  checkpoints: {}  # component -> checkpoint folder, for parts trained by another run (HeRD: diffusion)
+  checkpoints:  # component -> checkpoint folder, for parts trained by another run (null or empty: this run's own)
+    qnet: null  # e.g. policy.type=q_diffusion with +experiment=diffusion: the Q-network that picks the goals
+    diffusion: null  # HeRD and only_diffusion: the diffusion low level (their experiments set a default)
 eval:
   layouts: [small_empty]  # evaluated after training, N greedy episodes each on fixed seeds
   episodes: 20
@@ -40,10 +42,12 @@ hydra:
   # (sweep.dir/sweep.subdir = run.dir), so a sweep resumes single runs and vice versa. Hydra resolves
   # both keys per job (${name} is that job's experiment); the sweep itself writes runs/multirun.yaml
   # (the last sweep's config) and, with a submitit launcher, its job logs under runs/.submitit/.
-  # The folder name is the task overrides outside exclude_keys, canonical and sorted (herd/training/run_folder.py):
-  # as typed, Hydra would spell a sweep job's overrides differently from the single command's.
+  # The folder name is the task overrides outside exclude_keys, canonical and sorted (herd/io/run_names.py):
+  # as typed, Hydra would spell a sweep job's overrides differently from the single command's. It is safe to
+  # pass back unquoted (runs/sam/experiment-sam__seed-0: no `=`, `,` or `+`); a folder of the old spelling
+  # (runs/sam/+experiment=sam,seed=0) is kept where it exists, so its run resumes (herd/training/run_folder.py).
   run:
-    dir: runs/${name}/${herd_run_name:${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}
+    dir: runs/${name}/${herd_run_folder:runs/${name},${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}
   sweep:
     dir: runs
-    subdir: ${name}/${herd_run_name:${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}
+    subdir: ${name}/${herd_run_folder:${hydra:sweep.dir}/${name},${hydra:overrides.task},${hydra:job.config.override_dirname.exclude_keys}}

@@ -25,6 +25,8 @@ import numpy as np
 import torch
 import yaml
 
+from herd.io.run_names import renamed_run
+
 _log = logging.getLogger(__name__)
 
 CONFIG_YAML = Path(__file__).resolve().parents[2] / "conf" / "config.yaml"  # <repo>/herd/io/checkpoint.py
@@ -239,7 +241,11 @@ class Checkpointer:
 
 
 def resolve_checkpoint(path: str | os.PathLike) -> Path:
-    """A step folder from a run folder, its checkpoints folder, a `last` file or a step or `best` folder itself."""
+    """A step folder from a run folder, its checkpoints folder, a `last` file or a step or `best` folder itself.
+
+    A path through a run folder of the old spelling (`runs/sam/+experiment=sam`) finds that run under its
+    current name too (herd.io.run_names), so configs and scripts written before the rename keep working.
+    """
     path = Path(path)
     for candidate in (path, path / "checkpoints"):
         if (candidate / "state.pt").exists():
@@ -250,6 +256,9 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
                 return found
     if path.name == "last" and path.is_file():
         return resolve_checkpoint(path.parent)
+    renamed = renamed_run(path, RESUME_FREE_KEYS)  # an old-style run folder name, for a run named since
+    if renamed is not None:
+        return resolve_checkpoint(renamed)
     raise CheckpointError(f"no checkpoint found at {path} (expected a run folder, checkpoints/, step_* or best)")
 
 

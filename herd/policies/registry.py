@@ -92,6 +92,12 @@ def check_policy_type(name: str) -> PolicyType:
     return POLICY_TYPES[name]
 
 
+def given_components(checkpoints: Mapping[str, Any] | None) -> dict[str, str]:
+    """{component: folder} of a `policy.checkpoints` mapping: a null or empty entry is a component not given
+    (conf/config.yaml declares every component's key, so that `policy.checkpoints.qnet=RUN` needs no `+`)."""
+    return {str(k): str(v) for k, v in (checkpoints or {}).items() if v not in (None, "")}
+
+
 def make_policy(name: str, parts: Mapping[str, nn.Module] | None = None, config: dict | None = None, seed: int = 0):
     """Build a registered policy from components already in memory (e.g. the trainer's own network)."""
     policy_type = check_policy_type(name)
@@ -125,7 +131,7 @@ def load_policy(
     if unused:
         raise ValueError(f"policy type {name!r} has no component(s) {unused}; it is built from {spec.components}")
     # the run's own sources of parts this type does not use (a herd run's diffusion, evaluated as rrt) are ignored
-    stored = (config.get("policy") or {}).get("checkpoints") or {}
+    stored = given_components((config.get("policy") or {}).get("checkpoints"))
     given = {**{k: v for k, v in stored.items() if k in spec.components}, **dict(components or {})}
     parts: dict[str, nn.Module] = {}
     sources: dict[str, Path] = {}

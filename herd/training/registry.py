@@ -29,18 +29,33 @@ def trainer_class(name: str) -> type:
 
 
 def check_policy_config(cfg: Any, provides: tuple[str, ...]) -> None:
-    """`policy.type` must be registered and buildable from what the trainer provides plus `policy.checkpoints`."""
-    from herd.policies.registry import check_policy_type
+    """`policy.type` must be registered and buildable from what the trainer provides plus `policy.checkpoints`
+    (a null or empty entry is absent), each given folder holding a checkpoint."""
+    from herd.io.checkpoint import CheckpointError, resolve_checkpoint
+    from herd.policies.registry import COMPONENTS, check_policy_type, given_components
 
     policy = cfg.get("policy") or {}
     try:
         spec = check_policy_type(str(policy.get("type")))
     except ValueError as err:
         raise ConfigError(f"policy.type: {err}") from None
-    given = set((policy.get("checkpoints") or {}).keys())
+    given = given_components(policy.get("checkpoints"))
+    unknown = sorted(set(given) - set(COMPONENTS))
+    if unknown:
+        raise ConfigError(f"policy.checkpoints: unknown component(s) {unknown}; registered: {sorted(COMPONENTS)}")
     missing = [c for c in spec.components if c not in provides and c not in given]
     if missing:
         raise ConfigError(
             f"policy.type={spec.name} needs component(s) {missing}: this trainer provides {list(provides)}; "
             f"give the others as policy.checkpoints.<name>=FOLDER"
         )
+    for name, folder in given.items():  # a folder that holds no checkpoint fails now, not after training
+        try:
+            resolve_checkpoint(folder)
+        except CheckpointError as err:
+            hint = (
+                " (train the low level first: python -m herd.train +experiment=diffusion)"
+                if name == "diffusion"
+                else ""
+            )
+            raise ConfigError(f"policy.checkpoints.{name}={folder}: {err}{hint}") from None

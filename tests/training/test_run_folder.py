@@ -1,19 +1,70 @@
-"""Run folder names: one canonical spelling of the overrides, whichever way Hydra handed them over."""
+"""Run folder names: one canonical spelling of the overrides, safe to pass back to Hydra, old names still read."""
 
-from herd.training.run_folder import run_name
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.core.override_parser.overrides_parser import OverridesParser
+
+from herd.io.checkpoint import resolve_checkpoint
+from herd.io.run_names import legacy_run_name, renamed_run, run_name
+from herd.training.run_folder import diffusion_checkpoint, experiment_default, run_folder
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+DERIVED = "${herd_diffusion_checkpoint:${diffusion.name}}"  # what +experiment=diffusion diffusion=<the network> writes
+AWKWARD = [  # every kind of value an override may hold
+    "+experiment=herd",
+    "qnet.kwargs.widths=[8,8,8]",
+    "policy.checkpoints.diffusion=runs/diffusion/experiment-diffusion",
+    "trainer.init_qnet='runs/sam/+experiment=sam,env=small_empty'",
+    "seed=-1",
+    "trainer.lr=1e-4",
+    "run.progress_bar=true",
+    "name='two words'",
+    "x.a__b=_c_",
+    "~trainer.warmup",
+    "eval.layouts={a:1}",
+]
 
 
 def test_typed_and_canonical_spellings_name_the_same_folder():
     typed = ["trainer.lr=1e-4", "+experiment=herd", "run.progress_bar=true", "env.physics.dt=0.0020"]
     canonical = ["+experiment=herd", "env.physics.dt=0.002", "run.progress_bar=True", "trainer.lr=0.0001"]
     assert run_name(typed) == run_name(canonical)
-    assert run_name(typed) == "+experiment=herd,env.physics.dt=0.002,run.progress_bar=True,trainer.lr=0.0001"
+    assert run_name(typed) == "env.physics.dt-0.002__experiment-herd__run.progress_bar-True__trainer.lr-0.0001"
 
 
-def test_excluded_keys_are_left_out_and_paths_stay_one_folder_level():
+def test_a_name_passes_back_unquoted_as_one_string_value_and_stays_one_folder_level():
+    name = run_name(AWKWARD)
+    assert not set(name) & set("=,+'\"[]{}: /$~")
+    (override,) = OverridesParser.create().parse_overrides([f"trainer.init_qnet=runs/herd/{name}"])
+    assert override.value() == f"runs/herd/{name}"  # one plain string: no sweep, list, dict or interpolation
+    (nested,) = OverridesParser.create().parse_overrides(
+        [f"x=runs/a/{run_name([f'trainer.init_qnet=runs/herd/{name}'])}"]
+    )
+    assert isinstance(nested.value(), str)
+
+
+def test_different_overrides_never_share_a_name():
+    pairs = [
+        (["a=b__c-d"], ["a=b", "c=d"]),  # a value with the separators in it
+        (["a=x_"], ["a=x", "_b=y"]),
+        (["a=1"], ["a='1'"]),
+        (["a.b=c"], ["a=b.c"]),
+        (["a=b-c"], ["a-b=c"]),
+    ]
+    for one, other in pairs:
+        assert run_name(one) != run_name(other), (one, other)
+    names = {run_name([item]) for item in AWKWARD}
+    assert len(names) == len(AWKWARD)
+
+
+def test_excluded_keys_are_left_out_and_the_prefix_does_not_change_the_name():
     name = run_name(["seed=1", "run.threads=1", "policy.checkpoints.diffusion=runs/diffusion/x"], ["run.threads"])
-    assert name == "policy.checkpoints.diffusion=runs%2Fdiffusion%2Fx,seed=1"
-    assert "/" not in name
+    assert name == "policy.checkpoints.diffusion-runs%2Fdiffusion%2Fx__seed-1"
+    assert run_name(["+trainer.lr=1"]) == run_name(["++trainer.lr=1"]) == run_name(["trainer.lr=1"])  # one config
 
 
 def test_a_long_name_is_cut_with_a_hash_of_the_whole():
@@ -22,3 +73,72 @@ def test_a_long_name_is_cut_with_a_hash_of_the_whole():
     assert len(long.encode()) <= 200 and len(other.encode()) <= 200
     assert long != other and long[:150] == other[:150]  # same start, told apart by the hash
     assert run_name(base) == long  # deterministic
+
+
+def test_the_old_spelling_is_what_runs_were_named_before():
+    typed = ["trainer.lr=1e-4", "+experiment=herd", "run.progress_bar=true", "env.physics.dt=0.0020"]
+    assert legacy_run_name(typed) == "+experiment=herd,env.physics.dt=0.002,run.progress_bar=True,trainer.lr=0.0001"
+    assert legacy_run_name(["seed=1", "p=runs/x"]) == "p=runs%2Fx,seed=1"
+
+
+def test_an_existing_old_style_folder_is_kept_so_its_run_resumes(tmp_path):
+    overrides, excluded = ["+experiment=sam", "seed=0", "run.threads=1"], ["run.threads"]
+    new, old = "experiment-sam__seed-0", "+experiment=sam,seed=0"
+    assert run_folder(tmp_path, overrides, excluded) == new  # nothing there: the current name
+    (tmp_path / old).mkdir()
+    assert run_folder(tmp_path, overrides, excluded) == old  # only the old folder: resumed there
+    (tmp_path / new).mkdir()
+    assert run_folder(tmp_path, overrides, excluded) == new  # both: the current one wins
+
+
+def _run(folder, overrides, step=5):
+    """A run folder as herd.train leaves it: .hydra/overrides.yaml and one checkpoint."""
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    ckpt = folder / "checkpoints" / f"step_{step:08d}"
+    ckpt.mkdir(parents=True)
+    torch.save({"counters": {"frames": step}}, ckpt / "state.pt")
+    (ckpt / "config.json").write_text(json.dumps({}))
+    return ckpt
+
+
+def test_an_old_style_path_finds_the_run_under_its_current_name(tmp_path):
+    overrides = ["+experiment=diffusion", "diffusion=paper", "run.threads=1"]
+    runs = tmp_path / "runs" / "diffusion"
+    ckpt = _run(runs / "diffusion-paper__experiment-diffusion", overrides)
+    _run(runs / "experiment-diffusion", ["+experiment=diffusion"])  # another run beside it
+    old = runs / "+experiment=diffusion,diffusion=paper"
+    assert renamed_run(old / "checkpoints", ["run.threads"]) == ckpt.parent
+    assert resolve_checkpoint(old) == ckpt  # what a config written before the rename names still loads
+    assert renamed_run(runs / "+experiment=sam", ["run.threads"]) is None
+
+
+def test_the_default_diffusion_checkpoint_follows_the_network(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert experiment_default("diffusion", "diffusion") == "lite"
+    assert diffusion_checkpoint("lite") == "runs/diffusion/experiment-diffusion/checkpoints/best"
+    assert diffusion_checkpoint("paper") == "runs/diffusion/diffusion-paper__experiment-diffusion/checkpoints/best"
+    (tmp_path / "runs" / "diffusion" / "+experiment=diffusion,diffusion=paper").mkdir(parents=True)
+    assert diffusion_checkpoint("paper") == "runs/diffusion/+experiment=diffusion,diffusion=paper/checkpoints/best"
+
+
+def _compose(*overrides: str):
+    import herd.training  # noqa: F401 - registers the resolvers, as importing any trainer does
+
+    with initialize_config_dir(version_base="1.3", config_dir=CONF):
+        return compose("config", overrides=list(overrides))
+
+
+@pytest.mark.parametrize("network", ["lite", "paper"])
+def test_herds_diffusion_checkpoint_can_follow_the_chosen_network(network, tmp_path, monkeypatch):
+    """The interpolation conf/experiment/herd.yaml's default is to hold (DERIVED), composed with `diffusion=`."""
+    monkeypatch.chdir(tmp_path)
+    cfg = _compose("+experiment=herd", f"diffusion={network}", f"policy.checkpoints.diffusion='{DERIVED}'")
+    assert cfg.policy.checkpoints.diffusion == diffusion_checkpoint(network)
+
+
+@pytest.mark.xfail(reason="conf/experiment/herd.yaml's owner is to set its default to DERIVED", strict=False)
+def test_herds_default_diffusion_checkpoint_is_the_paper_run_with_the_paper_network(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = _compose("+experiment=herd", "diffusion=paper")
+    assert cfg.policy.checkpoints.diffusion == diffusion_checkpoint("paper")

@@ -56,7 +56,8 @@ def test_a_submitit_local_sweep_trains_every_job_in_its_run_folder(tmp_path):
     logs = sorted((runs / ".submitit").glob("*/*_0_log.out"))
     assert len(logs) == len(SEEDS), out.stdout + out.stderr
     results = [r for log in logs for r in _results(log)]
-    folders = {runs / "sam" / ",".join(sorted((*NAMED, f"seed={seed}"))): seed for seed in SEEDS}
+    items = [item.removeprefix("+").replace("=", "-") for item in NAMED]  # herd/io/run_names.py's spelling
+    folders = {runs / "sam" / "__".join(sorted((*items, f"seed-{seed}"))): seed for seed in SEEDS}
     assert sorted(r["run_dir"] for r in results) == sorted(map(str, folders))  # the single command's folders
     for result in results:
         assert result["finished"] and result["resumed_from"] is None and result["frames"] == 15

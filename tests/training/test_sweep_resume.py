@@ -30,8 +30,10 @@ NAMED = (
     "run.log_every=1",
     "trainer.lr=1e-2",  # a multirun job spells it 0.01: the folder must still be the single command's
 )
-# how the folder names them (herd/training/run_folder.py): canonical values, sorted
-FOLDER_ITEMS = tuple("trainer.lr=0.01" if item == "trainer.lr=1e-2" else item for item in NAMED)
+# how the folder names them (herd/io/run_names.py): canonical values, `key-value` joined by `__`, sorted
+FOLDER_ITEMS = tuple(
+    "trainer.lr-0.01" if item == "trainer.lr=1e-2" else item.removeprefix("+").replace("=", "-") for item in NAMED
+)
 UNNAMED = ("eval.episodes=0", "logger=csv", "run.progress_bar=false", "run.threads=1")  # 2 jobs, 2 cores
 LAUNCHER = ("hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
 ENV = {**os.environ, "RL_LOGGING_LEVEL": "WARNING", "WANDB_MODE": "disabled"}
@@ -63,7 +65,7 @@ def _sweep(cwd: Path, *extra: str) -> dict[int, dict]:
 
 
 def _seed(run_dir: Path) -> int:
-    (seed,) = (int(item.removeprefix("seed=")) for item in run_dir.name.split(",") if item.startswith("seed="))
+    (seed,) = (int(item.removeprefix("seed-")) for item in run_dir.name.split("__") if item.startswith("seed-"))
     return seed
 
 
@@ -88,7 +90,7 @@ def _folders(runs: Path) -> set[str]:
 def test_a_joblib_multirun_shares_the_single_commands_run_folders_and_resumes_them(tmp_path):
     runs = tmp_path / "runs"
     # the folder the single command names: runs/<name>/<its overrides, canonical and sorted>
-    folder = {seed: runs / "sam" / ",".join(sorted((*FOLDER_ITEMS, f"seed={seed}"))) for seed in SEEDS}
+    folder = {seed: runs / "sam" / "__".join(sorted((*FOLDER_ITEMS, f"seed-{seed}"))) for seed in SEEDS}
     expected = {path.name for path in folder.values()}
 
     first = _sweep(tmp_path, "run.max_wall_minutes=1e-9")
