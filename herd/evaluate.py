@@ -1,12 +1,14 @@
 """Evaluate a trained checkpoint (and baselines) on fixed seeds; write episodes.csv, summary.json, a table.
 
-    python -m herd.evaluate runs/sam/+experiment=sam,env=small_empty --episodes 20 --baseline random
+    python -m herd.evaluate runs/sam/env-small_empty__experiment-sam --episodes 20 --baseline random
 
 The policy is rebuilt by the policy registry from the config stored in the checkpoint (its `policy.type`);
 a component trained elsewhere comes from `--component NAME=FOLDER`. Every policy compared sees the same
 layouts (one seeded stream per layout, reference protocol). Results go to one folder per checkpoint,
-`<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `--out`; a folder that
-already holds results is refused unless `--overwrite` is given.
+`<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `--out`. Results already
+there are never replaced unless `--overwrite` is given: the default folder is then kept and the results
+go to a new one beside it (`step_XXXXXXXX-2`, said before the episodes), so evaluating a shipped
+checkpoint leaves its committed results as they are; an `--out` that holds results is refused.
 """
 
 # The command line only (the docstring above is its --help); the evaluation is herd.evaluation.plan.
@@ -64,7 +66,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, help="evaluation stream seed (default: the run's eval.seed, 1)")
     parser.add_argument("--baseline", action="append", default=[], choices=BASELINES, help="also evaluate these")
     parser.add_argument("--videos", type=int, help="episodes per layout and policy written as GIF")
-    parser.add_argument("--out", type=Path, help="output folder (default: <run>/eval/<step folder name>)")
+    parser.add_argument(
+        "--out", type=Path, help="output folder (default: <run>/eval/<step folder name>, or a new one beside it)"
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace results already in the output folder")
     parser.add_argument(
         "--set",
@@ -107,9 +111,12 @@ def main(argv: list[str] | None = None) -> None:
             overrides=overrides,
             components=components,
             policy_type=args.policy_type,
+            fresh=True,  # without --out: results already in the default folder are kept, a new one is used
         )
     except (CheckpointError, ValueError, FileExistsError) as err:
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")
+    if plan.note:
+        print(f"note: {plan.note}", flush=True)
     print(table(plan.run()))
     print(plan.written())
 

@@ -1,6 +1,6 @@
 """Learning curves from a run's CSV logs (TorchRL CSVLogger): boxes, distance and reward per episode.
 
-python -m herd.evaluation.curves runs/sam/+experiment=sam,env=small_empty --out curve.png
+python -m herd.evaluation.curves runs/sam/env-small_empty__experiment-sam --out curve.png
 """
 
 from __future__ import annotations

@@ -99,6 +99,7 @@ class Evaluation:
     videos: int
     out_dir: Path
     overwrite: bool = False
+    note: str = ""  # said before the episodes, e.g. that the default folder held results and another is used
 
     def run(self, progress: bool = True, logger: Any | None = None, step: int = 0) -> dict[str, Any]:
         """Play every policy on every layout (a tqdm bar on stderr), write the results; returns the summary.
@@ -149,8 +150,13 @@ def prepare(
     overrides: dict[str, Any] | None = None,
     components: dict[str, str | Path] | None = None,
     policy_type: str | None = None,
+    fresh: bool = False,
 ) -> Evaluation:
     """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError.
+
+    With `fresh` (herd.evaluate without --out), a default folder that already holds results is kept and a
+    new sibling is used instead (`Evaluation.note` says so): a shipped checkpoint's committed results are
+    never what an evaluation without --overwrite replaces, nor what it stops on.
 
     `overrides` replaces dotted keys of the stored config (`{"env.controller.stop_rule": "main"}`); the
     default output folder then names them. `components` gives parts of the checkpoint's policy type
@@ -198,6 +204,10 @@ def prepare(
     out_dir = Path(out_dir or "outputs/eval")
     held = held_results(out_dir)
     interrupted = bool(held) and not {"episodes.csv", "summary.json"} & set(held)  # killed mid-way: GIFs only
+    note = ""
+    if held and not overwrite and not interrupted and fresh and default_folder:
+        taken, out_dir = out_dir, fresh_folder(out_dir)
+        held, note = [], f"{taken} already holds results (kept); writing to {out_dir} (--overwrite replaces them)"
     if held and not overwrite and not interrupted:
         raise FileExistsError(
             f"{out_dir} already holds results ({', '.join(held)}); replace them with --overwrite "
@@ -206,7 +216,15 @@ def prepare(
     for name in baselines:
         policies[name] = make_policy(name, seed=seed)
     # the GIFs an interrupted evaluation left are not results: they are replaced with the rest
-    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite or interrupted)
+    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite or interrupted, note)
+
+
+def fresh_folder(taken: Path) -> Path:
+    """`<taken>-2` (or -3, ...): the first sibling of a folder holding results that does not exist yet."""
+    n = 2
+    while taken.with_name(f"{taken.name}-{n}").exists():
+        n += 1
+    return taken.with_name(f"{taken.name}-{n}")
 
 
 def evaluate(

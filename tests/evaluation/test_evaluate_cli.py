@@ -67,13 +67,20 @@ def test_results_are_never_overwritten_silently(run, capsys):
     summary = run / "eval" / "step_00000020" / "summary.json"
     before = summary.read_text()
     capsys.readouterr()
-    with pytest.raises(SystemExit) as exit_info:
-        main([str(run), "--episodes", "2"])
+    main([str(run), "--episodes", "2"])  # the default folder holds results: they stay, a new folder is used
+    out = capsys.readouterr().out
+    fresh = run / "eval" / "step_00000020-2"
+    assert summary.read_text() == before and json.loads((fresh / "summary.json").read_text())["dqn"]
+    assert f"note: {summary.parent} already holds results (kept); writing to {fresh}" in out
+    assert f"results written to {fresh}" in out
+    main([str(run), "--episodes", "1"])
+    assert (run / "eval" / "step_00000020-3" / "summary.json").is_file()  # never one that exists
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_info:  # a folder asked for with --out is refused instead
+        main([str(run), "--episodes", "2", "--out", str(fresh)])
     err = capsys.readouterr().err
-    assert exit_info.value.code == 1 and summary.read_text() == before
-    assert err.count("\n") == 1 and f"{run / 'eval' / 'step_00000020'} already holds results" in err
-    assert "--overwrite" in err
-    with pytest.raises(FileExistsError, match="already holds results"):
+    assert exit_info.value.code == 1 and err.count("\n") == 1 and f"{fresh} already holds results" in err
+    with pytest.raises(FileExistsError, match="already holds results"):  # the Python API refuses as before
         evaluate(run, episodes=1)
     main([str(run), "--episodes", "2", "--overwrite"])
     assert json.loads(summary.read_text())["dqn"]["small_empty"]["episodes"] == 2
@@ -186,9 +193,10 @@ def test_an_evaluation_killed_before_its_results_is_run_again(run, capsys):
     (partial / "dqn_small_empty_ep00.gif").write_bytes(b"half a gif")  # what a kill mid-episode leaves
     main([str(run), "--videos", "0"])
     assert (run / "eval" / "step_00000020" / "summary.json").is_file() and not partial.exists()
-    with pytest.raises(SystemExit):  # a complete result is still never replaced silently
-        main([str(run)])
-    assert "already holds results" in capsys.readouterr().err
+    before = (run / "eval" / "step_00000020" / "summary.json").read_text()
+    main([str(run)])  # a complete result is still never replaced silently: the next goes beside it
+    assert "already holds results (kept)" in capsys.readouterr().out
+    assert (run / "eval" / "step_00000020" / "summary.json").read_text() == before
 
 
 def test_another_evaluation_seed_gets_its_own_folder(tmp_path):
