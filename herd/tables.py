@@ -1,12 +1,14 @@
 """`python -m herd.tables RUN_DIR ... --out DIR`: the paper's Tables I and II and the training curves.
 
 The command line; the evaluation, pooling and table logic is herd.evaluation.paper_tables (its
-docstring says what is evaluated where).
+docstring says what is evaluated where). Folders given that hold no checkpoint (a run that failed to
+start, or one not yet at its first checkpoint: `runs/herd/*` matches them too) are skipped and named on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -21,6 +23,24 @@ def _names(text: str, allowed: Sequence[str], option: str, parser: argparse.Argu
     if bad:
         parser.error(f"{option}: unknown {', '.join(bad)}; choose from {', '.join(allowed)}")
     return names
+
+
+def holds_checkpoint(path: Path) -> bool:
+    """Whether a folder is a checkpoint or holds one (a run folder or its checkpoints/); False for a run
+    stopped before its first checkpoint (one that failed to start, or is starting now)."""
+    if (path / "state.pt").is_file():
+        return True
+    root = path if path.name == "checkpoints" else path / "checkpoints"
+    return any(root.glob("step_*")) or any(root.glob(".old_step_*")) or (root / "best").is_dir()
+
+
+def without_empty_runs(paths: Sequence[str]) -> tuple[list[str], list[str]]:
+    """(paths kept, folders skipped): `runs/herd/*` also matches folders that hold no checkpoint yet; a path
+    that is no folder is kept, for the tables to report."""
+    kept, skipped = [], []
+    for path in paths:
+        (skipped if Path(path).is_dir() and not holds_checkpoint(Path(path)) else kept).append(path)
+    return kept, skipped
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -58,9 +78,14 @@ def main(argv: list[str] | None = None) -> None:
     curves = _names(args.curves, EXPERIMENTS, "--curves", parser)
     if args.out.exists() and not args.out.is_dir():
         parser.error(f"--out {args.out} exists and is not a folder")
+    runs, skipped = without_empty_runs(args.runs)
+    for folder in skipped:
+        print(f"{PROG}: skipping {folder}: no checkpoint in it (a run stopped before its first one)", file=sys.stderr)
+    if not runs:
+        parser.exit(1, f"{PROG}: error: none of the {len(skipped)} folder(s) given holds a checkpoint\n")
     try:
         make_tables(
-            args.runs,
+            runs,
             args.out,
             args.episodes,
             args.seed,
