@@ -285,7 +285,13 @@ def run(cfg: Any, **factories: Any) -> int:
 
 
 def main() -> None:
+    """The command (`python -m herd.collect`, `herd-collect`): a typo'd key is named with the closest valid
+    ones first (Hydra would suggest adding it with `+`), then Hydra's main."""
     import hydra
+
+    from herd.io.override_typos import exit_on_unknown_keys
+
+    exit_on_unknown_keys(PROG, "collect")
 
     @hydra.main(version_base="1.3", config_path="../conf", config_name="collect")
     def _main(cfg) -> None:

@@ -21,6 +21,7 @@ from omegaconf import DictConfig
 from herd.training.run_folder import register as register_run_folder_resolver
 
 register_run_folder_resolver()  # before Hydra resolves hydra.run.dir (also in launcher workers, which import this)
+PROG = "python -m herd.train"
 os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
 os.environ.setdefault("WANDB_SILENT", "true")
 
@@ -132,7 +133,9 @@ def link_latest(run_dir: Path) -> Path:
 
 
 def check_before_start(cfg: DictConfig) -> None:
-    """The config problems that need no run folder: schema, device, trainer name, policy type, low level."""
+    """The config problems that need no run folder: schema, device, trainer name, policy type and the
+    checkpoints it reads, the run to start from (trainer.init_qnet), low level."""
+    from herd.io.checkpoint import CheckpointError, resolve_checkpoint
     from herd.training.builders import resolve_device
     from herd.training.registry import check_policy_config, trainer_class
     from herd.training.settings import ConfigError, check_config
@@ -144,7 +147,36 @@ def check_before_start(cfg: DictConfig) -> None:
         raise ConfigError(f"device: {err}") from None
     trainer = trainer_class(str(cfg.trainer.name))
     check_policy_config(cfg, trainer.PROVIDES)
+    init_qnet = cfg.trainer.get("init_qnet")
+    if init_qnet:  # else the trainer finds it missing after the run folder and its logger are made
+        try:
+            resolve_checkpoint(str(init_qnet))
+        except CheckpointError as err:
+            raise ConfigError(f"trainer.init_qnet={init_qnet}: {err}") from None
     trainer.check(cfg)
+
+
+HYDRA_FILES = {".hydra", "train.log"}  # what Hydra writes into a run folder before main() runs
+
+
+def discard_unused_run_folder(run_dir: Path, cwd: Path | None = None) -> bool:
+    """Remove a run folder that holds only what Hydra wrote for this start (a config error stopped it), and
+    the empty folders above it up to the working folder; True if removed.
+
+    Why: else `runs/<name>/<overrides>` stays with a `.hydra/` and no checkpoint, and commands that take
+    `runs/<name>/*` (herd.tables) meet it. A folder holding anything else (a run's checkpoints, logs) stays.
+    """
+    import shutil
+
+    run_dir, cwd = Path(run_dir).absolute(), Path(cwd or Path.cwd()).absolute()
+    if not run_dir.is_dir() or run_dir.is_symlink() or not {p.name for p in run_dir.iterdir()} <= HYDRA_FILES:
+        return False
+    shutil.rmtree(run_dir)
+    parent = run_dir.parent
+    while parent != cwd and cwd in parent.parents and not any(parent.iterdir()):
+        parent.rmdir()
+        parent = parent.parent
+    return True
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -152,18 +184,37 @@ def main(cfg: DictConfig) -> dict:
     from herd.io.checkpoint import CheckpointError
     from herd.training.settings import ConfigError
 
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         check_before_start(cfg)
     except ConfigError as err:
-        sys.exit(f"python -m herd.train: error: {' '.join(str(err).split())}")
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+        discard_unused_run_folder(run_dir)  # Hydra made it (.hydra/, train.log) before this check could run
+        sys.exit(f"{PROG}: error: {' '.join(str(err).split())}")
     run_dir.mkdir(parents=True, exist_ok=True)
     print(f"run folder: {run_dir} (also {link_latest(run_dir)})", flush=True)
     try:
         return train(cfg, run_dir)
     except CheckpointError as err:  # e.g. the folder holds another config's checkpoints: nothing is touched
-        sys.exit(f"python -m herd.train: error: {err}")
+        sys.exit(f"{PROG}: error: {err}")
+
+
+def cli() -> None:
+    """The command (`python -m herd.train`, `herd-train`): herd's --help page, a typo'd key named with the
+    closest valid ones (Hydra would suggest adding it with `+`), then Hydra's main."""
+    from hydra._internal.utils import get_args_parser
+
+    from herd.io.override_typos import exit_on_unknown_keys
+
+    argv = sys.argv[1:]  # what Hydra's main reads too
+    known, _ = get_args_parser().parse_known_args(argv)
+    if known.help:
+        from herd.training.cli_help import help_text
+
+        print(help_text())
+        return
+    exit_on_unknown_keys(PROG, "config", argv)
+    main()
 
 
 if __name__ == "__main__":
-    main()
+    cli()
