@@ -87,6 +87,16 @@ def test_the_herd_rows_train_on_large_mixed_and_compose_with_the_paper_presets(e
     assert list(cfg.eval.layouts) == ["small_empty", "small_columns", "large_columns", "large_divider"]
 
 
+def test_the_stall_penalty_row_is_herd_with_turning_in_place_charged():
+    herd, row = compose_config("+experiment=herd"), compose_config("+experiment=herd_stall_penalty")
+    assert row.name == "herd_stall_penalty" and row.reward.non_movement_turn_deg == 360.0
+    for key in ("env", "policy", "trainer", "qnet", "diffusion", "eval"):
+        assert row[key] == herd[key], key  # one change from HeRD: the reward's non-movement turn threshold
+    assert {k: v for k, v in row.reward.items() if k != "non_movement_turn_deg"} == {
+        k: v for k, v in herd.reward.items() if k != "non_movement_turn_deg"
+    }
+
+
 def test_a_diffusion_checkpoint_of_another_preset_is_refused_before_training(tmp_path):
     from herd.train import check_before_start
 
