@@ -17,4 +17,4 @@ env:
 policy:
   type: herd
   checkpoints:
-    diffusion: runs/diffusion/+experiment=diffusion/checkpoints/best  # what `+experiment=diffusion` writes
+    diffusion: ${herd_diffusion_checkpoint:${diffusion.name}}  # what `+experiment=diffusion diffusion=<this network>` writes

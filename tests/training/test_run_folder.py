@@ -137,7 +137,6 @@ def test_herds_diffusion_checkpoint_can_follow_the_chosen_network(network, tmp_p
     assert cfg.policy.checkpoints.diffusion == diffusion_checkpoint(network)
 
 
-@pytest.mark.xfail(reason="conf/experiment/herd.yaml's owner is to set its default to DERIVED", strict=False)
 def test_herds_default_diffusion_checkpoint_is_the_paper_run_with_the_paper_network(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     cfg = _compose("+experiment=herd", "diffusion=paper")
