@@ -64,6 +64,11 @@ def main(argv: list[str] | None = None) -> None:
         default="herd,no_diffusion",
         help="comma-separated experiments drawn in curves.png (default: herd,no_diffusion; '' for none)",
     )
+    parser.add_argument(
+        "--task-metrics",
+        action="store_true",
+        help="add Bench-Push's success rate, efficiency and effort columns (default: the paper's columns)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     add_threads_option(parser)
     args = parser.parse_args(argv)
@@ -95,6 +100,7 @@ def main(argv: list[str] | None = None) -> None:
             layouts,
             curves,
             progress=not args.no_progress,
+            task_metrics=args.task_metrics,
         )
     except TablesError as err:  # one line, as herd.evaluate reports a bad checkpoint
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")

@@ -50,3 +50,11 @@ def test_what_counts_as_holding_a_checkpoint(tmp_path):
     (step / "state.pt").write_bytes(b"")
     assert holds_checkpoint(step)
     assert not holds_checkpoint(_failed_start(tmp_path / "failed"))
+
+
+@pytest.mark.parametrize("flag", [[], ["--task-metrics"]])
+def test_task_metrics_columns_are_asked_for_by_a_flag(tmp_path, monkeypatch, flag):
+    given = {}
+    monkeypatch.setattr(herd.tables, "make_tables", lambda runs, *args, **kwargs: given.update(kwargs))
+    main([str(_run(tmp_path / "herd" / "a")), "--out", str(tmp_path / "tables"), *flag])
+    assert given["task_metrics"] is bool(flag)
