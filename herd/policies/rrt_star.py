@@ -1,8 +1,8 @@
 """RRT* in the room's configuration space: the planner of the `rrt` baseline (reference §12).
 
 The authors' RRT baseline (HeRD repository, `benchmark/rrt/sampling_pushing_planner.py`, 2026) replaces
-the diffusion model with an RRT* planner: goal-biased samples, steering by a fixed step, the nearest
-neighbours within twice the step as candidate parents and for rewiring, static obstacles as forbidden
+the diffusion model with an RRT* planner: goal-biased samples, steering by a fixed step, up to 10 nodes
+within twice the step as candidate parents and for rewiring, static obstacles as forbidden
 space, and boxes as *costs*, not obstacles (their "deviation heuristic"): an edge that passes within two
 box radii of a box centre costs half its length when it pushes that box towards the receptacle and 50
 times its length when it pushes it elsewhere. The search stops at the first node within one step of the
@@ -14,6 +14,7 @@ already dilated by the robot radius), vectorised with numpy. Where theirs differ
 - plans in metres, where theirs mixes units: it plans in grid pixels, but its step (0.15), goal tolerance
   and box radius are metre values and its statics are inflated by `robot_radius / 0.1 m` pixels;
 - samples inside the free space's bounding box, not over the whole padded map;
+- takes the nearest nodes of the neighbourhood as candidates (theirs: the cheapest);
 - checks edges every `collision_resolution` metres (theirs stores that value but checks 20 points);
 - makes the push multiplier order-free (any harmful push: 50x, else any helpful one: 0.5x; theirs
   depends on the order of the boxes) and passes a rewired node's cost change on to its subtree;
