@@ -217,8 +217,7 @@ def next_steps(out: Path) -> list[str]:
     herd = f"{runs}/herd/checkpoints/best" if kind == "shipped" else f"{out}/herd"
     return [
         f"# HeRD on the paper's schedule (60k steps on large rooms; hours on a CPU), the {kind} diffusion low level:",
-        f"python -m herd.train +experiment=herd policy.checkpoints.diffusion={runs}/diffusion/checkpoints/best"
-        " run.collector=overlap",
+        f"python -m herd.train +experiment=herd policy.checkpoints.diffusion={runs}/diffusion/checkpoints/best",
         f"# evaluate a checkpoint (the {kind} HeRD) on 20 seeded rooms, beside random goals:",
         f"python -m herd.evaluate {herd} --episodes 20 --baseline random --out {out}/eval_herd",
         "# a sweep, SAM on two rooms x two training seeds (hydra/launcher=joblib: side by side), and its table:",
