@@ -1,0 +1,11 @@
+- +experiment=herd
+- seed=1
+- reward.distance=odometry
+- trainer.total_steps=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=70
+- policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best
