@@ -35,11 +35,13 @@ def holds_checkpoint(path: Path) -> bool:
 
 
 def without_empty_runs(paths: Sequence[str]) -> tuple[list[str], list[str]]:
-    """(paths kept, folders skipped): `runs/herd/*` also matches folders that hold no checkpoint yet; a path
-    that is no folder is kept, for the tables to report."""
+    """(paths kept, folders skipped): `runs/herd/*` also matches run folders that hold no checkpoint yet (Hydra's
+    `.hydra/` is there); any other path is kept, for the tables to report as no run folder."""
     kept, skipped = [], []
     for path in paths:
-        (skipped if Path(path).is_dir() and not holds_checkpoint(Path(path)) else kept).append(path)
+        folder = Path(path)
+        run_started = (folder / ".hydra").is_dir() or (folder / "train.log").is_file()
+        (skipped if run_started and not holds_checkpoint(folder) else kept).append(path)
     return kept, skipped
 
 
