@@ -5,7 +5,7 @@ The registry (herd.policies.registry) rebuilds any of them from checkpoint folde
 
 from herd.policies.q_actor import make_egreedy_policy, make_qvalue_actor
 from herd.policies.random_goal import RandomGoalPolicy
-from herd.policies.registry import POLICY_TYPES, LoadedPolicy, load_policy, make_policy
+from herd.policies.registry import POLICY_TYPES, LoadedPolicy, load_policy, make_env_for, make_policy
 from herd.policies.scripted_pusher import ScriptedPusher, ScriptedPusherPolicy
 
 __all__ = [
@@ -16,6 +16,7 @@ __all__ = [
     "ScriptedPusherPolicy",
     "load_policy",
     "make_egreedy_policy",
+    "make_env_for",
     "make_policy",
     "make_qvalue_actor",
 ]

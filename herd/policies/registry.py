@@ -22,8 +22,10 @@ from typing import Any
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
+from herd.envs import BoxDeliveryEnv, make_env
 from herd.io.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from herd.models import make_qnet
+from herd.policies.binding import required_low_level
 from herd.policies.q_actor import make_qvalue_actor
 from herd.policies.random_goal import RandomGoalPolicy
 
@@ -143,6 +145,20 @@ def load_policy(
         parts[part] = _load_component(COMPONENTS[part], source, source_state, source_config, name)
         sources[part] = source
     return LoadedPolicy(name, spec.build(parts, config, seed).eval(), config, sources)
+
+
+def make_env_for(
+    policy: LoadedPolicy, layout: str | None = None, seed: int | None = None, device: str = "cpu"
+) -> BoxDeliveryEnv:
+    """The env `policy` was trained in, from its checkpoint's stored `env`, `reward` and `seed`.
+
+    Why not `make_env(layout)`: the defaults differ from a run's config (e.g. the SAM runs' stop rule), so
+    only the stored config reproduces the training env. As herd.evaluation does, the low level is the one the
+    policy's modules need (greedy: diffusion), else the stored one; `layout` and `seed` override the stored ones.
+    """
+    low_level = required_low_level(policy.module)
+    options = {**({"layout": layout} if layout else {}), **({"low_level": low_level} if low_level else {})}
+    return make_env(policy.config, seed=seed, device=device, **options)
 
 
 def load_component(name: str, checkpoint: str | Path) -> nn.Module:
