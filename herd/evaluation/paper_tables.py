@@ -43,9 +43,9 @@ LABELS = {
 }
 PER_LAYOUT = ("sam",)  # trained per environment: evaluated on its own training layout only
 
-# The paper's figures, transcribed from the paper (Caro and Smith, arXiv 2512.10099): Table I (\label{tab:baseline}, "Ours"
-# and "Baseline") and Table II (\label{tab:ablation}); (boxes mean, boxes std, distance mean, distance std)
-# over 20 episodes per environment. HeRD's row is the same in both tables.
+# The paper's figures, transcribed from the paper (Caro and Smith, arXiv 2512.10099): Table I
+# (\label{tab:baseline}, "Ours" and "Baseline") and Table II (\label{tab:ablation}); (boxes mean, boxes
+# std, distance mean, distance std) over 20 episodes per environment. HeRD's row is the same in both tables.
 PAPER: dict[str, dict[str, tuple[float, float, float, float]]] = {
     "herd": {
         "small_empty": (10.00, 0.00, 115, 23),
@@ -432,7 +432,8 @@ def markdown(
     lines += [
         "",
         f"Mean ± population std over the episodes of every training seed pooled ({episodes} per environment and "
-        f"seed, eval seed {seed}); paper: Caro and Smith, arXiv 2512.10099, Tables I and II, 20 episodes, one training run.",
+        f"seed, eval seed {seed}); paper: Caro and Smith, arXiv 2512.10099, Tables I and II, 20 episodes, "
+        "one training run.",
         "Distance: the reference's chord sum (per step, from each planned waypoint to where the robot stopped), "
         "what the paper reports; odometry: the integrated length of the path the robot drove (not in the paper; "
         "`-`: episodes evaluated before it was recorded).",
