@@ -4,8 +4,9 @@ Layout of `<run>/checkpoints/`:
     step_00006000/state.pt     tensors and plain containers only (torch.load(weights_only=True))
     step_00006000/config.json  the resolved config that wrote it
     step_00006000/buffer/      TorchRL's own replay-buffer dump (memory-mapped tensors + JSON); latest only
-    last                       text file naming the latest complete folder; if a kill left it missing,
-                               dangling or naming a corrupt folder, latest() takes the newest intact one
+    last -> step_00006000      relative symlink to the latest complete folder (runs before 2026-12 wrote a
+                               text file naming it: still read); if a kill left it missing, dangling or
+                               naming a corrupt folder, latest() takes the newest intact one
     best/                      state.pt and config.json as a step folder (no buffer) and score.json: the
                                best periodic evaluation so far; never pruned, never `last`
 """
@@ -140,7 +141,8 @@ class Checkpointer:
             os.replace(final, aside)  # a directory cannot be renamed over a non-empty one
         os.replace(tmp, final)
         pointer = self.root / ".last.tmp"
-        pointer.write_text(final.name)
+        pointer.unlink(missing_ok=True)  # a save killed between these two lines left it
+        pointer.symlink_to(final.name, target_is_directory=True)  # relative: the run folder may move
         os.replace(pointer, self.root / "last")
         shutil.rmtree(aside, ignore_errors=True)
         self._prune(final)
@@ -215,8 +217,7 @@ class Checkpointer:
         or behind a newer complete folder) it is the newest intact one, with a one-line warning; one
         CheckpointError if checkpoints exist but none is intact.
         """
-        pointer = self.root / "last"
-        named = pointer.read_text().strip() if pointer.is_file() else None
+        named = last_pointer_target(self.root / "last")
         candidates = {p.name: p for p in self.root.glob("step_*") if p.is_dir()}
         for aside in self.root.glob(".old_step_*"):  # a same-step save killed between its two renames
             candidates.setdefault(aside.name[len(".old_") :], aside)
@@ -240,13 +241,22 @@ class Checkpointer:
         raise CheckpointError(f"{self.root}: no intact checkpoint ({'; '.join(problems) or 'no step folder'})")
 
 
+def last_pointer_target(pointer: Path) -> str | None:
+    """The folder name `last` points to: a symlink (now) or a text file naming it (older runs); None if absent."""
+    if pointer.is_symlink():
+        return Path(os.readlink(pointer)).name
+    return pointer.read_text().strip() if pointer.is_file() else None
+
+
 def resolve_checkpoint(path: str | os.PathLike) -> Path:
-    """A step folder from a run folder, its checkpoints folder, a `last` file or a step or `best` folder itself.
+    """A step folder from a run folder, its checkpoints folder, `last` or a step or `best` folder itself.
 
     A path through a run folder of the old spelling (`runs/sam/+experiment=sam`) finds that run under its
     current name too (herd.io.run_names), so configs and scripts written before the rename keep working.
     """
     path = Path(path)
+    if path.name == "last" and path.is_symlink():  # the step folder by its own name, as eval folders are named
+        path = path.parent / last_pointer_target(path)
     for candidate in (path, path / "checkpoints"):
         if (candidate / "state.pt").exists():
             return candidate

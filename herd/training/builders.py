@@ -17,6 +17,7 @@ from herd.envs import make_env, make_parallel_env
 from herd.models import make_qnet
 from herd.policies.q_actor import make_egreedy_policy
 from herd.training.double_dqn import DoubleDQN, make_double_dqn
+from herd.training.wandb_run import wandb_init_kwargs
 
 # What a transition needs for the Double DQN loss; the rest of the env output is logged, not stored.
 BUFFER_KEYS = (
@@ -103,8 +104,7 @@ def build_logger(cfg: Any, run_dir: Path):
         raise ValueError(f"logger.backend must be csv, wandb, tensorboard or none, got {backend!r}")
     kwargs: dict[str, Any] = {}
     if backend == "wandb":  # TorchRL 0.14.1's get_logger passes only `wandb_kwargs` on to wandb.init
-        wandb_kwargs = {"project": cfg.logger.get("project", "herd"), "mode": cfg.logger.get("mode", "offline")}
-        kwargs["wandb_kwargs"] = {**wandb_kwargs, "dir": str(run_dir)}
+        kwargs["wandb_kwargs"] = wandb_init_kwargs(cfg, run_dir)
     if backend == "csv":
         # Built here, not by get_logger: TorchRL 0.14.1's get_logger fixes the CSV videos to mp4, which needs
         # torchcodec (not a dependency); without it logged videos are stored as uint8 tensors (.pt).

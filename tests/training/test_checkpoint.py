@@ -37,7 +37,7 @@ def test_save_writes_numbered_folders_a_last_pointer_and_keeps_the_buffer_in_the
     for step in (10, 20, 30):
         ckpt.save(step, {"w": torch.full((2,), float(step))}, CONFIG, FakeBuffer())
     assert sorted(p.name for p in tmp_path.glob("step_*")) == ["step_00000020", "step_00000030"]
-    assert (tmp_path / "last").read_text() == "step_00000030"
+    assert (tmp_path / "last").is_symlink() and os.readlink(tmp_path / "last") == "step_00000030"  # relative
     assert (tmp_path / "step_00000030" / "buffer").is_dir()
     assert not (tmp_path / "step_00000020" / "buffer").exists()
     assert not (tmp_path / "step_00000030" / "buffer" / "prefetch.pkl").exists()
@@ -174,6 +174,23 @@ def test_latest_falls_back_to_the_newest_intact_checkpoint(kill_state, tmp_path,
     (record,) = [r for r in caplog.records if r.levelname == "WARNING"]
     assert f"using {want}, the newest intact" in record.getMessage() and "\n" not in record.getMessage()
     assert resolve_checkpoint(tmp_path) == found  # herd.evaluate <run> takes the same one
+
+
+def test_a_text_last_pointer_of_older_runs_is_still_read(tmp_path, caplog):
+    ckpt = _two_steps(tmp_path)
+    (tmp_path / "last").unlink()
+    (tmp_path / "last").write_text("step_00000010\n")  # how runs before the symlink named their latest
+    with caplog.at_level("WARNING", logger="herd.io.checkpoint"):
+        assert ckpt.latest().name == "step_00000020"  # newer and intact: taken, with the usual warning
+    assert "`last` names step_00000010" in caplog.text
+    assert resolve_checkpoint(tmp_path / "last").name == "step_00000020"
+    ckpt.save(30, {"w": torch.full((1,), 30.0)}, CONFIG, FakeBuffer())  # the next save makes it a symlink
+    assert os.readlink(tmp_path / "last") == "step_00000030"
+
+
+def test_last_resolves_to_the_step_folder_it_points_to(tmp_path):
+    _two_steps(tmp_path)
+    assert resolve_checkpoint(tmp_path / "last") == tmp_path / "step_00000020"  # named as the step, not `last`
 
 
 def test_no_intact_checkpoint_is_one_clear_error(tmp_path):

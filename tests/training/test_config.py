@@ -91,6 +91,30 @@ def test_wandb_logger_is_offline_with_the_configured_project_and_dir(tmp_path, m
     assert wandb.run is None
 
 
+def test_a_resumed_run_logs_to_the_same_wandb_run_named_by_experiment_and_seed(tmp_path, monkeypatch):
+    """The run id lives in the run folder, so building the logger again (a resume) reuses it; config logged."""
+    import wandb
+
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    for var in ("WANDB_CONFIG_DIR", "WANDB_CACHE_DIR", "WANDB_DATA_DIR"):
+        monkeypatch.setenv(var, str(tmp_path / var.lower()))
+    run_dir = tmp_path / "sam" / "env-small_columns__experiment-sam"
+    cfg = _compose("+experiment=sam", "env=small_columns", "logger=wandb", "seed=3")
+    ids, names, configs = [], [], []
+    for _ in range(2):  # the first start, then a resume of the same folder
+        logger = build_logger(cfg, run_dir)
+        try:
+            ids.append(logger.experiment.id)
+            names.append(logger.experiment.name)
+            configs.append(dict(logger.experiment.config))
+        finally:
+            close_logger(logger)
+    assert ids[0] == ids[1] == (run_dir / "wandb_run_id").read_text().strip()
+    assert names[0] == "sam/env-small_columns__experiment-sam__seed-3"
+    assert configs[1]["trainer"]["batch_size"] == 32 and configs[1]["env"]["layout"] == "small_columns"
+    assert wandb.run is None
+
+
 def test_bad_device_is_a_clear_error():
     with pytest.raises(ValueError, match="device"):
         resolve_device("tpu")

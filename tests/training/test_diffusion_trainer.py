@@ -1,6 +1,7 @@
 """The diffusion trainer end to end: a real tiny dataset, a few steps of a tiny network, stop and resume,
 the checkpoint rebuilt by the policy registry with its normaliser, and its paths driven in an env."""
 
+import os
 from pathlib import Path
 
 import pytest
@@ -89,7 +90,7 @@ def test_a_run_trains_validates_keeps_the_best_and_logs(uninterrupted, logged_sc
     run_dir, result = uninterrupted
     assert result["finished"] and result["frames"] == STEPS and result["dataset_val_demonstrations"] >= 1
     root = run_dir / "checkpoints"
-    assert (root / "last").read_text() == f"step_{STEPS:08d}" and (root / "step_00000004").is_dir()
+    assert os.readlink(root / "last") == f"step_{STEPS:08d}" and (root / "step_00000004").is_dir()
     best = Checkpointer(root).best_score()
     assert best is not None and best["step"] in (2, 4, 6) and best["best_on"] == "ema"
     assert [s for s, _ in logged_scalar(run_dir, "train/loss")] == list(range(1, STEPS + 1))
