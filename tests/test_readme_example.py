@@ -1,11 +1,10 @@
-"""The Python example users copy (README "Use from Python"), run here exactly as written, plus `herd`'s
-one import place: every exported name resolves, and `import herd` alone stays cheap (no torch)."""
+"""The Python example users copy (README "Use from Python"), read from the README and run as written,
+plus `herd`'s one import place: every exported name resolves, and `import herd` stays cheap (no torch)."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -13,20 +12,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINT = ROOT / "experiments/sam_small_empty/seed0/checkpoint_best"
 
-# Keep byte-identical to the README's snippet: the test runs this text, not a paraphrase of it.
-SNIPPET = textwrap.dedent(
-    """\
-    from herd import bind_env, load_policy, make_env_for
 
-    policy = load_policy("experiments/sam_small_empty/seed0/checkpoint_best")  # a greedy SAM Q actor
-    env = make_env_for(policy)  # its training env: the stored env, reward and seed (stop rule included)
-    bind_env(policy.module, env)  # a no-op for SAM; HeRD's router and the greedy heuristic plan on the world
-    rollout = env.rollout(8, policy.module)  # 8 high-level steps, each one push (a waypoint path)
-    boxes = int(rollout["next", "boxes_total"][-1])  # delivered so far in the episode
-    distance = float(rollout["next", "robot_distance"].sum())  # metres driven
-    print(f"{boxes} boxes, {distance:.1f} m in {rollout.shape[0]} steps")
-    """
-)
+def readme_snippet() -> str:
+    """The first ```python block under README's "## Use from Python": the test runs the README's own text."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("\n## Use from Python", 1)
+    assert len(section) == 2, 'README.md has no "## Use from Python" section'
+    block = section[1].split("```python\n", 1)
+    assert len(block) == 2, 'README.md\'s "Use from Python" section has no ```python block'
+    return block[1].split("\n```", 1)[0] + "\n"
+
+
+SNIPPET = readme_snippet()
 
 
 @pytest.mark.skipif(not CHECKPOINT.is_dir(), reason="the shipped SAM checkpoint is not in this checkout")
