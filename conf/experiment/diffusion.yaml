@@ -15,11 +15,11 @@ env:
   low_level: diffusion  # what q_diffusion evaluations of these checkpoints run with
 policy:
   type: diffusion_path
-trainer:  # the CPU recipe for lite (README: measured); conf/trainer/diffusion.yaml keeps the reference's values
+trainer:  # the CPU recipe for lite (docs/low_level.md, "Measured"); conf/trainer/diffusion.yaml keeps the reference's values
   lr: 1.0e-3  # reference 1e-4 is for ~265k steps: at 1e-4, 5,000 steps of lite still draw paths 1.6x too long
   total_steps: 4000  # about 9 minutes alone on the 2-core CPU
 run:
-  threads: 1  # CPU: 5x faster than torch's 2 threads on the shared 2-core CPU (README); more on a many-core CPU
+  threads: 1  # CPU: 5x faster than torch's 2 threads on the shared 2-core CPU (docs/low_level.md); more on a many-core CPU
   checkpoint_every: 500  # optimizer steps
   log_every: 50
   eval_every: 250  # validation loss every 250 steps; the best goes to checkpoints/best

@@ -1,7 +1,7 @@
 # @package _global_
 # HeRD (paper §III): _herd_base.yaml's high level with the diffusion low level in the loop (each step: the
 # shortest path where it pushes a box, else a diffusion path). Needs a trained diffusion low level
-# (README "HeRD end to end"):
+# (docs/experiments.md, "HeRD end to end"):
 #   python -m herd.collect out=data/demos && python -m herd.train +experiment=diffusion
 #   python -m herd.train +experiment=herd            # qnet=paper diffusion=paper device=cuda on a GPU
 # or give one: policy.checkpoints.diffusion=FOLDER.

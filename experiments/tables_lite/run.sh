@@ -16,9 +16,9 @@
 #   python -m herd.train +experiment=no_step_penalty seed=0 $C $D                   # Table II
 #   (and seed=1, ...: every option above but seed is outside the run folder's name or the same for all)
 # Then: bash experiments/tables_lite/run.sh RUNS_ROOT
-# copies each lite-20k run's best checkpoint (no replay buffer), logs and overrides here, records its
-# wall-clock (`herd.evaluation.wall_clock`: summed from its speed log, so every resumed leg counts,
-# periodic evaluations included), and writes the tables on
+# copies each lite-20k run's best checkpoint (no replay buffer), logs and overrides here and records its
+# wall-clock (experiments/ship_run.sh; `herd.evaluation.wall_clock` sums its speed log, so every resumed
+# leg counts, periodic evaluations included), and writes the tables on
 # evaluation seeds 1 (the reference's) and 2 from the copies, with one GIF per environment and policy, and
 # targets.md (`herd.evaluation.targets`: where both stand against the targets).
 set -euo pipefail
@@ -31,20 +31,7 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
   if [ "$steps" -lt 21000 ]; then echo "skipped, still training (step $steps of 21000): $src"; continue; fi
   name=$(basename "$(dirname "$src")")_$(basename "$src" | sed -n 's/.*env=\([a-z_]*\).*/\1_/p')seed$(basename "$src" | sed 's/.*seed=\([0-9]*\).*/\1/')
-  dst="$out/runs/$name"
-  # a copy of this same checkpoint keeps its evaluations (herd.tables reuses them); another one starts clean
-  if ! cmp -s "$src/checkpoints/best/score.json" "$dst/checkpoints/best/score.json"; then rm -rf "$dst"; fi
-  rm -rf "$dst/logs"; mkdir -p "$dst/checkpoints/best"
-  cp "$src/checkpoints/best/"{state.pt,config.json,score.json} "$dst/checkpoints/best/"
-  .venv/bin/python -m herd.io.ship "$dst/checkpoints/best"  # what evaluation reads, no optimizer or RNG
-  cp -r "$src/logs" "$dst/logs"
-  rm -rf "$dst/logs/"*/videos  # the CSV logger's raw video tensors (50 MB each); the GIFs are in eval/
-  cp "$src/.hydra/overrides.yaml" "$dst/overrides.yaml"
-  mkdir -p "$dst/eval"
-  for held in "$src"/eval/best_step_*; do  # evaluations of `best` already run: herd.tables reuses them
-    if [ -f "$held/summary.json" ]; then cp -r "$held" "$dst/eval/"; fi
-  done
-  .venv/bin/python -m herd.evaluation.wall_clock "$src" --name "$name" --out "$dst/wall_clock.json"
+  bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
 # the two evaluation seeds side by side, one core and one torch thread each: torch's default of one thread

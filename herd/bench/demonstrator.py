@@ -156,7 +156,7 @@ def _moved_boxes(snap: Any, world: BoxDeliveryWorld) -> np.ndarray:
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The figures of the README table, from the per-demonstration rows."""
+    """The figures of experiments/demonstrator/README.md, from the per-demonstration rows."""
     col = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     n = len(rows)
     both = col["reached"] & col["base_reached"]

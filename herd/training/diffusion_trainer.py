@@ -75,7 +75,7 @@ def _dataset_error(path: str) -> str | None:
         what = "does not exist" if not folder.exists() else "is not a demonstration dataset (no meta.json)"
         return (
             f"trainer.dataset={path}: the folder {what}; collect one with "
-            f"python -m herd.collect out={path} (README: Demonstrations)"
+            f"python -m herd.collect out={path} (docs/low_level.md, 'Demonstrations')"
         )
     return None
 

@@ -98,7 +98,7 @@ def check_low_level(cfg: Any) -> None:
     except (CheckpointError, OSError, ValueError) as err:
         raise ConfigError(
             f"policy.checkpoints.diffusion={given}: {err} (train the low level first: python -m herd.collect, then "
-            "python -m herd.train +experiment=diffusion; README: HeRD end to end)"
+            "python -m herd.train +experiment=diffusion; docs/experiments.md, 'HeRD end to end')"
         ) from None
     wanted = cfg.get("diffusion")
     if wanted is not None and trained and (wanted.name, dict(wanted.kwargs)) != (trained["name"], trained["kwargs"]):
