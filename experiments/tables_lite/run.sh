@@ -25,7 +25,6 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs}
 out=experiments/tables_lite
-jobs_=()
 for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   [ -d "$src/checkpoints/best" ] || continue
   steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
@@ -34,18 +33,7 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
   bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
-# the two evaluation seeds side by side, one core and one torch thread each: torch's default of one thread
-# per core made two of them oversubscribe the 2 cores and run HeRD's episodes about 10x slower (measured)
-for seed in 1 2; do  # the reference's evaluation seed, and a second set of rooms
-  mkdir -p "$out/tables_seed$seed"
-  .venv/bin/python -m herd.tables "${copies[@]}" --out "$out/tables_seed$seed" --episodes 20 --seed "$seed" \
-    --videos 1 --curves herd,no_diffusion --no-progress --threads 1 > "$out/tables_seed$seed/herd_tables.log" 2>&1 &
-  jobs_+=($!)
-done
-status=0
-for job in "${jobs_[@]}"; do wait "$job" || status=1; done
-cat "$out"/tables_seed{1,2}/herd_tables.log
-[ "$status" -eq 0 ] || { echo "herd.tables failed: see $out/tables_seed*/herd_tables.log" >&2; exit 1; }
+bash experiments/tables_two_seeds.sh "$out" herd,no_diffusion "${copies[@]}"
 # HeRD beside SAM on each environment's first test room (eval seed 1: both drove the same room)
 for env in small_empty small_columns large_columns large_divider; do
   sam=$(ls "$out"/runs/sam_${env}_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)
