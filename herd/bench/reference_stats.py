@@ -3,7 +3,8 @@
     python -m herd.bench.reference_stats --layout all --seeds 1-10 --markdown --per-seed
     python -m herd.bench.reference_stats --layout small_empty --seeds 11-30 --config physics.collision_flag=any
 
-Protocol (the one that produced shared/reference/herd_random_stats.jsonl): for each seed s a fresh
+Protocol (the one that produced the authors' figures, shipped as
+experiments/reference_stats/herd_random_stats.jsonl): for each seed s a fresh
 BoxDeliveryWorld({"layout": L}, seed=s) with the default config, reset(), the actions
 numpy.random.default_rng(s).integers(0, 9216, size=steps), one world.step(a) each, and a reset (no seed)
 whenever an episode ends. Step statistics come from every StepResult; observation statistics from the
@@ -36,7 +37,7 @@ from herd.world.observation import _SEG_LUT, SEG_BOX, SEG_FLOOR, SEG_OBSTACLE, S
 from herd.world.world import BoxDeliveryWorld, StepResult
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_REFERENCE = REPO_ROOT.parent / "shared" / "reference" / "herd_random_stats.jsonl"
+DEFAULT_REFERENCE = REPO_ROOT / "experiments" / "reference_stats" / "herd_random_stats.jsonl"  # shipped
 REFERENCE_LAYOUTS = ("small_empty", "small_columns", "large_columns", "large_divider")  # --layout all
 
 # Step statistics the reference file has, then herd-only ones (no reference column).

@@ -166,3 +166,12 @@ def test_unknown_layout_and_missing_reference_are_clear_errors(capsys, tmp_path)
     with pytest.raises(SystemExit):
         rs.main(["--steps", "0"])
     assert "--steps must be at least 1" in capsys.readouterr().err
+
+
+def test_the_default_reference_file_is_shipped_and_covers_the_four_layouts():
+    """The command's default input lives in the repository, not beside it (a fresh clone runs it)."""
+    from pathlib import Path
+
+    root = Path(rs.__file__).resolve().parents[2]
+    assert rs.DEFAULT_REFERENCE.is_relative_to(root) and rs.DEFAULT_REFERENCE.is_file()
+    assert set(rs.REFERENCE_LAYOUTS) <= set(rs.load_reference(rs.DEFAULT_REFERENCE))
