@@ -1,4 +1,4 @@
-# Double DQN over the spatial action map; defaults are the reference's (HERD_REFERENCE.md §8).
+# Double DQN over the spatial action map; defaults are the reference's (reference §8, docs/reference.md).
 name: dqn  # herd.training.registry: the trainer python -m herd.train runs
 total_steps: 60000  # env steps after the warm-up (the reference runs total + learning_starts)
 learning_starts: 1000  # env steps collected before learning starts
