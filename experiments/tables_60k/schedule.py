@@ -24,6 +24,10 @@ PAPER_HERD_MEAN = (10.00 + 10.00 + 19.80 + 19.60) / 4  # Table I's HeRD row, mea
 RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
     "HeRD lite-60k, overlap (seed 0)": [HERE / "runs/herd_seed0"],
     "HeRD lite-20k, sync (seeds 0, 1)": [EXPERIMENTS / f"tables_lite/runs/herd_seed{s}" for s in (0, 1)],
+    "cumulative progress lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/cumulative_progress_seed0"],
+    "only diffusion lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/only_diffusion_seed0"],
+    "no step penalty lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/no_step_penalty_seed0"],
+    "no diffusion lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/no_diffusion_seed0"],
     "stall penalty lite-10k (seeds 0, 1)": [
         EXPERIMENTS / f"herd_learning/runs/herd_stall_penalty_seed{s}" for s in (0, 1)
     ],
@@ -67,7 +71,7 @@ def main(argv: list[str] | None = None) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_val, ax_near) = plt.subplots(1, 2, figsize=(11, 3.8))
+    fig, (ax_val, ax_near) = plt.subplots(1, 2, figsize=(11, 4.2))
     for i, (label, folders) in enumerate(runs.items()):
         color = f"C{i}"
         for j, run in enumerate(folders):
@@ -85,7 +89,7 @@ def main(argv: list[str] | None = None) -> None:
     for ax in (ax_val, ax_near):
         ax.set_xlabel("env steps (1,000 warm-up included)")
         ax.grid(alpha=0.3)
-    ax_val.legend(fontsize=7, loc="upper left")
+    ax_val.legend(fontsize=6.5, loc="lower right")
     fig.tight_layout()
     args.out.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out / "schedule.png", dpi=110)
