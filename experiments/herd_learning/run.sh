@@ -20,4 +20,6 @@ esac
 OMP_NUM_THREADS=1 .venv/bin/python -m herd.train +experiment=herd seed="$seed" "${extra[@]}" $C
 # no diffusion with the stall penalty (one seed, stopped at 10.2k steps after its 10k evaluation):
 #   .venv/bin/python -m herd.train +experiment=no_diffusion seed=0 reward.non_movement_turn_deg=360 $C
+# no diffusion with the lenient wall stop HeRD's rows use (seeds 0 and 1; C without the diffusion checkpoint):
+#   .venv/bin/python -m herd.train +experiment=no_diffusion seed=0 env.controller.stop_rule=main $C
 # then: python experiments/herd_learning/summarize.py > experiments/herd_learning/factors.md
