@@ -60,8 +60,8 @@ class ControllerConfig:
     speed_gain: float = 2.0  # applied velocity = 2 * 0.3 = 0.6 m/s
     turn_gain: float = 3.0  # applied omega = 3 * wrap(err) / 0.2
     control_dt: float = 0.2
-    # fix (docs/world.md, deviations): wrap the arrival heading test at +-pi; false is the reference's test (the heading is
-    # wrapped into [-pi, pi), the difference to the waypoint heading is not)
+    # fix (docs/world.md, deviations): wrap the arrival heading test at +-pi; false is the reference's test
+    # (the heading is wrapped into [-pi, pi), the difference to the waypoint heading is not)
     wrap_heading_test: bool = True
     # "main": stop when the robot is blocked (moved < 1 mm in a physics step after turning) while its main
     # body touches a static obstacle (reference main). "paper": also stop at any such contact more than
