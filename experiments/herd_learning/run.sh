@@ -22,6 +22,8 @@ OMP_NUM_THREADS=1 .venv/bin/python -m herd.train +experiment=herd seed="$seed" "
 #   .venv/bin/python -m herd.train +experiment=no_diffusion seed=0 reward.non_movement_turn_deg=360 $C
 # no diffusion with the lenient wall stop HeRD's rows use (seeds 0 and 1; C without the diffusion checkpoint):
 #   .venv/bin/python -m herd.train +experiment=no_diffusion seed=0 env.controller.stop_rule=main $C
+# no diffusion with the cumulative progress reward (seeds 0 and 1):
+#   .venv/bin/python -m herd.train +experiment=no_diffusion seed=0 reward.progress=sum $C
 # and the strict stop's seed 1 (seed 0 is the lite-20k run; this one was stopped at 16.4k steps):
 #   .venv/bin/python -m herd.train +experiment=no_diffusion seed=1 trainer.total_steps=20000 run.eval_episodes=5 ...
 # then: python experiments/herd_learning/summarize.py > experiments/herd_learning/factors.md

@@ -1,0 +1,10 @@
+- +experiment=no_diffusion
+- seed=1
+- reward.progress=sum
+- trainer.total_steps=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=34
