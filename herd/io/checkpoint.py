@@ -255,8 +255,9 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
     current name too (herd.io.run_names), so configs and scripts written before the rename keep working.
     """
     path = Path(path)
-    if path.name == "last" and path.is_symlink():  # the step folder by its own name, as eval folders are named
-        path = path.parent / last_pointer_target(path)
+    if path.name == "last" and (path.is_symlink() or path.is_file()):
+        # the checkpoints folder's latest(): the step by its own name, with its fallback after a kill
+        return resolve_checkpoint(path.parent)
     for candidate in (path, path / "checkpoints"):
         if (candidate / "state.pt").exists():
             return candidate
@@ -264,8 +265,6 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
             found = Checkpointer(candidate).latest()
             if found is not None:
                 return found
-    if path.name == "last" and path.is_file():
-        return resolve_checkpoint(path.parent)
     renamed = renamed_run(path, RESUME_FREE_KEYS)  # an old-style run folder name, for a run named since
     if renamed is not None:
         return resolve_checkpoint(renamed)

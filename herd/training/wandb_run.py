@@ -36,7 +36,7 @@ def wandb_run_name(cfg: Any, run_dir: Path) -> str:
     """`<experiment>/<run folder>`: the folder's name already spells the overrides; the seed is added if absent."""
     folder = Path(run_dir).name
     name = f"{cfg.name}/{folder}"
-    seed = cfg.get("seed") if hasattr(cfg, "get") else None
+    seed = cfg.get("seed")
     if seed is not None and "seed-" not in folder:
         name += f"__seed-{seed}"
     return name
@@ -44,7 +44,6 @@ def wandb_run_name(cfg: Any, run_dir: Path) -> str:
 
 def wandb_init_kwargs(cfg: Any, run_dir: Path) -> dict[str, Any]:
     """WandbLogger's arguments (it passes them on to wandb.init): project, mode, dir, id, name, group, config."""
-    config = OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg) else dict(cfg)
     return {
         "project": cfg.logger.get("project", "herd"),
         "mode": cfg.logger.get("mode", "offline"),
@@ -52,7 +51,7 @@ def wandb_init_kwargs(cfg: Any, run_dir: Path) -> dict[str, Any]:
         "id": wandb_run_id(run_dir),
         "name": wandb_run_name(cfg, run_dir),
         "group": str(cfg.name),
-        "config": config,
+        "config": OmegaConf.to_container(cfg, resolve=True),
         # TorchRL's WandbLogger (0.14.1) writes the installed packages to config["env"], over herd's env config
         "log_env_packages": False,
     }
