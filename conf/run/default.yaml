@@ -11,9 +11,10 @@ eval_seed: 1000  # stream seed of the periodic evaluation: held out from the tes
 progress_bar: true
 channels_last: false  # CUDA only
 bf16: false  # autocast the Q-network's forward passes and the loss in bfloat16 (for CUDA; CPU runs it, slowly)
-# sync: collect a step, then learn, on one thread (bit-identical run to run). overlap: the Double DQN
-# updates of step k run on a second thread while step k+1 is collected, with weights one update round
-# behind (herd/training/overlap.py); use run.threads=1 with it, one core each.
+# sync: collect a step, then learn, in one process (bit-identical run to run). overlap: the Double DQN
+# updates of step k run in a learner process while step k+1 is collected, the actor's weights one update
+# round behind (herd/training/overlap.py; bit-identical run to run, not to sync); use run.threads=1 with
+# it, one core each.
 collector: sync
 learner_threads: 0  # overlap: torch threads of the learner process (0: run.threads)
 # torch.compile the Q-network (the update) and, with one env, the diffusion low level's sampler: faster

@@ -171,7 +171,9 @@ def prepare(
     default_folder = out_dir is None
     if checkpoint is not None:
         folder = resolve_checkpoint(checkpoint)
-        loaded = load_policy(folder, components, policy_type)
+        # the overrides reach the policy too (diffusion.sampler, ...), not only the env built below
+        edit = (lambda stored: apply_overrides(stored, overrides)) if overrides else None
+        loaded = load_policy(folder, components, policy_type, edit_config=edit)
         if not POLICY_TYPES[loaded.type].acts_in_env:
             raise ValueError(
                 f"{folder} holds a {loaded.type} policy, which does not act in the env on its own; evaluate a "
@@ -184,10 +186,10 @@ def prepare(
             out_dir = out_dir.with_name(f"{out_dir.name}+policy.type={policy_type}")  # not the stored type's results
     if config is None:
         raise ValueError("evaluate needs a checkpoint or a config")
-    if overrides:
+    if overrides and checkpoint is None:
         config = apply_overrides(config, overrides)
-        if checkpoint is not None and default_folder:
-            out_dir = out_dir.with_name(out_dir.name + "+" + ",".join(f"{k}={v}" for k, v in overrides.items()))
+    if overrides and checkpoint is not None and default_folder:
+        out_dir = out_dir.with_name(out_dir.name + "+" + ",".join(f"{k}={v}" for k, v in overrides.items()))
     ev = config.get("eval", {})
     layouts = list(layouts or ev.get("layouts", [config["env"]["layout"]]))
     for layout in layouts:

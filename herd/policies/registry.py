@@ -115,15 +115,20 @@ def load_policy(
     components: Mapping[str, str | Path] | None = None,
     policy_type: str | None = None,
     seed: int = 0,
+    edit_config: Callable[[dict], dict] | None = None,
 ) -> LoadedPolicy:
     """Rebuild the policy a checkpoint's config names, its components from the checkpoints that hold them.
 
     A component comes from, in order: `components` (e.g. `--component diffusion=FOLDER`), the config's
     `policy.checkpoints` (entries the type does not use are ignored), or the checkpoint itself. One
     CheckpointError or ValueError names what is missing or does not fit, before anything runs.
+    `edit_config` rewrites the stored config before anything is built from it (herd.evaluate's `--set`),
+    so a policy option such as `diffusion.sampler` reaches the policy, not only the env.
     """
     folder = resolve_checkpoint(checkpoint)
     state, config = load_checkpoint(folder)
+    if edit_config is not None:
+        config = edit_config(config)
     name = policy_type or policy_type_of(config)
     try:
         spec = check_policy_type(name)

@@ -233,3 +233,20 @@ def test_threads_pins_torch_for_the_evaluation(run, no_episodes, capsys):
         assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(before)
+
+
+def test_set_of_a_policy_option_reaches_the_policy_not_only_the_env():
+    """--set diffusion.sampler=ddpm once left the shipped HeRD policy sampling with its stored DDIM, silently."""
+    from herd.evaluate import prepare
+    from herd.policies.diffusion_path import DiffusionPathPolicy
+
+    shipped = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+
+    def samplers(plan) -> list[str]:
+        modules = next(iter(plan.policies.values())).modules()
+        return [m.sampler.sampler for m in modules if isinstance(m, DiffusionPathPolicy)]
+
+    assert samplers(prepare(shipped, episodes=1, out_dir=Path("unused"))) == ["ddim"]
+    plan = prepare(shipped, episodes=1, out_dir=Path("unused"), overrides={"diffusion.sampler": "ddpm"})
+    assert plan.config["diffusion"]["sampler"] == "ddpm"
+    assert samplers(plan) == ["ddpm"]
