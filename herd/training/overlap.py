@@ -94,10 +94,12 @@ class LearnerProcess:
         ctx = mp.get_context("spawn")  # not fork: the parent has torch's and numba's threads running
         parent, child = ctx.Pipe()
         args = (child, self.dqn, storage, self.threads, self.compile_net)
-        self._process = ctx.Process(target=_learner_main, args=args, daemon=True, name="herd-learner")
-        self._process.start()
-        child.close()
-        self._conn = parent
+        process = ctx.Process(target=_learner_main, args=args, daemon=True, name="herd-learner")
+        try:
+            process.start()
+        finally:  # a start that fails leaves no half-made learner for close() to trip over
+            child.close()
+        self._process, self._conn = process, parent
 
     def submit(self, updates: int) -> None:
         """Draw `updates` batches of indices (the buffer's generator) and start their updates."""

@@ -73,6 +73,21 @@ def test_a_learner_error_is_raised_in_the_trainer_with_its_traceback(one_torch_t
         learner.close()
 
 
+def test_a_learner_that_fails_to_start_raises_its_own_error_and_closes_cleanly(monkeypatch):
+    """A spawn that fails (e.g. a script without the __main__ guard) once surfaced as an AttributeError of close()."""
+    import multiprocessing.context
+
+    def refuse(self):
+        raise RuntimeError("no new process here")
+
+    monkeypatch.setattr(multiprocessing.context.SpawnProcess, "start", refuse)
+    dqn, buffer = _dqn_and_buffer()
+    learner = LearnerProcess(dqn, buffer, threads=1)
+    with pytest.raises(RuntimeError, match="no new process here"):
+        learner.submit(1)
+    learner.close()  # nothing started: nothing to stop, no error
+
+
 def test_a_second_round_before_waiting_is_refused(one_torch_thread):
     dqn, buffer = _dqn_and_buffer()
     learner = LearnerProcess(dqn, buffer, threads=1)
