@@ -1,5 +1,11 @@
-"""equivalence/<mode>_seed<k>/eval_seed<e>/summary.json -> the per-seed table and the mode means with
-training-seed standard errors (the SE of the mean over training seeds of each seed's 20-episode mean)."""
+"""equivalence/<mode>_seed<k>/eval_seed<e>/summary.json -> the per-seed table, each mode's mean with its
+training-seed standard error (of the mean over training seeds of each seed's 20-episode mean), and the
+difference overlap - sync with the standard error of a difference of two independent means.
+
+    python experiments/train_speed/equivalence_table.py experiments/train_speed/equivalence
+"""
+
+from __future__ import annotations
 
 import json
 import math
@@ -7,35 +13,66 @@ import statistics
 import sys
 from pathlib import Path
 
+MODES = ("sync", "overlap")
 
-def main(root: str) -> None:
+
+def mean_se(xs: list[float]) -> tuple[float, float]:
+    """Mean and standard error over training seeds (nan with one seed)."""
+    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan")
+    return statistics.mean(xs), se
+
+
+def load(root: Path) -> dict[tuple[str, int, int], tuple[float, float, int]]:
+    """(mode, training seed, eval seed) -> (boxes, distance, best checkpoint's step)."""
     rows = {}
-    for summary in sorted(Path(root).glob("*_seed*/eval_seed*/summary.json")):
+    for summary in sorted(root.glob("*_seed*/eval_seed*/summary.json")):
         run, eseed = summary.parent.parent.name, summary.parent.name.removeprefix("eval_seed")
         mode, seed = run.rsplit("_seed", 1)
         stats = json.loads(summary.read_text())["dqn"]["small_empty"]
         best = json.loads((summary.parent.parent / "checkpoints/best/score.json").read_text())["step"]
         rows[(mode, int(seed), int(eseed))] = (stats["boxes_mean"], stats["distance_mean"], best)
+    return rows
+
+
+def main(root: str) -> None:
+    rows = load(Path(root))
     print("| collector | training seed | best at step | eval seed 1: boxes / distance (m) | eval seed 2 |")
     print("|---|---|---|---|---|")
-    for mode, seed in sorted({(m, s) for m, s, _ in rows}):
+    for mode, seed in sorted({(m, s) for m, s, _ in rows}, key=lambda k: (MODES.index(k[0]), k[1])):
         cells = [
             f"{rows[(mode, seed, e)][0]:.2f} / {rows[(mode, seed, e)][1]:.0f}" if (mode, seed, e) in rows else "-"
             for e in (1, 2)
         ]
-        print(f"| {mode} | {seed} | {rows[(mode, seed, 1)][2]} | {cells[0]} | {cells[1]} |")
-    print("\n| collector | eval seed | seeds | boxes (mean ± training-seed SE) | distance (m) |\n|---|---|---|---|---|")
-    for mode in ("sync", "overlap"):
-        for e in (1, 2):
-            vals = [v for (m, _, es), v in rows.items() if m == mode and es == e]
-            if not vals:
+        step = next(v[2] for (m, s, _), v in rows.items() if (m, s) == (mode, seed))
+        print(f"| {mode} | {seed} | {step} | {cells[0]} | {cells[1]} |")
+    print(
+        "\n| eval seed | sync: seeds, boxes, distance (m) | overlap: seeds, boxes, distance (m) "
+        "| overlap - sync: boxes | distance (m) |\n|---|---|---|---|---|"
+    )
+    for e in (1, 2, "both"):
+        cells, stats = [], {}
+        for mode in MODES:
+            per_seed = {}
+            for (m, s, es), v in rows.items():
+                if m == mode and (es == e or e == "both"):
+                    per_seed.setdefault(s, []).append(v)
+            if not per_seed:
+                cells.append("-")
                 continue
-
-            def mse(xs):
-                return statistics.mean(xs), (statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan"))
-
-            (b, bse), (d, dse) = mse([v[0] for v in vals]), mse([v[1] for v in vals])
-            print(f"| {mode} | {e} | {len(vals)} | {b:.2f} ± {bse:.2f} | {d:.0f} ± {dse:.0f} |")
+            # "both": each training seed's mean over its two eval seeds, then the spread over training seeds
+            boxes = [statistics.mean(v[0] for v in vs) for vs in per_seed.values()]
+            dist = [statistics.mean(v[1] for v in vs) for vs in per_seed.values()]
+            stats[mode] = (mean_se(boxes), mean_se(dist))
+            (b, bse), (d, dse) = stats[mode]
+            cells.append(f"{len(per_seed)}, {b:.2f} ± {bse:.2f}, {d:.0f} ± {dse:.0f}")
+        diff = ["-", "-"]
+        if len(stats) == 2:
+            diff = [
+                f"{stats['overlap'][k][0] - stats['sync'][k][0]:+.{p}f} ± "
+                f"{math.hypot(stats['overlap'][k][1], stats['sync'][k][1]):.{p}f}"
+                for k, p in ((0, 2), (1, 0))
+            ]
+        print(f"| {e} | {cells[0]} | {cells[1]} | {diff[0]} | {diff[1]} |")
 
 
 if __name__ == "__main__":
