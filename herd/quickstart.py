@@ -82,7 +82,9 @@ ISSUE_11 = Schedule(5000, 1000, 300, 1000, 1500, 200, 10)  # issue 11's default:
 SCHEDULES = {"fast": FAST, "issue11": ISSUE_11}
 
 
-COMMON = ("run.threads=1", "logger=csv")  # one thread: steadier on shared cores, same result on any core count
+# one thread and the synchronous loop (not run.collector=auto's choice by core count): steadier on shared
+# cores, the same result on any core count
+COMMON = ("run.threads=1", "run.collector=sync", "logger=csv")
 
 
 def stage_overrides(out: Path, s: Schedule) -> dict[str, list[str]]:

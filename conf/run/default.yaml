@@ -13,9 +13,10 @@ channels_last: false  # CUDA only
 bf16: false  # autocast the Q-network's forward passes and the loss in bfloat16 (for CUDA; CPU runs it, slowly)
 # sync: collect a step, then learn, in one process (bit-identical run to run). overlap: the Double DQN
 # updates of step k run in a learner process while step k+1 is collected, the actor's weights one update
-# round behind (herd/training/overlap.py; bit-identical run to run, not to sync); use run.threads=1 with
-# it, one core each.
-collector: sync
+# round behind (herd/training/overlap.py; bit-identical run to run, not to sync), one torch thread each
+# unless run.threads says otherwise. auto: overlap on two or more cores for runs of 1,000+ steps, else sync;
+# a resumed run keeps the collector it started with (herd/training/collector_choice.py)
+collector: auto
 learner_threads: 0  # overlap: torch threads of the learner process (0: run.threads)
 # torch.compile the Q-network (the update) and, with one env, the diffusion low level's sampler: faster
 # steps after a one-time compile (about 5 min the first time on a machine, then cached by inductor);

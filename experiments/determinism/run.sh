@@ -12,7 +12,7 @@ args=(+experiment=sam env=small_empty name=determinism trainer.total_steps=150 t
 for tag in threads1_a threads1_b threads2_a threads2_b; do
   threads=${tag:7:1}
   start=$(date +%s)
-  .venv/bin/python -m herd.train "${args[@]}" run.threads=$threads hydra.run.dir="$work/$tag" > "$work/$tag.log" 2>&1
+  .venv/bin/python -m herd.train "${args[@]}" run.threads=$threads run.collector=sync hydra.run.dir="$work/$tag" > "$work/$tag.log" 2>&1
   echo "$tag: $(( $(date +%s) - start )) s" >> "$work/times.txt"
 done
 .venv/bin/python - "$work" > "$out/results.md" <<'PY'

@@ -6,7 +6,7 @@
 # Each factor is one override of +experiment=herd (or its named row), 2 training seeds:
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-C="trainer.total_steps=10000 run.eval_episodes=5 run.threads=1 run.progress_bar=false eval.log_videos=false \
+C="trainer.total_steps=10000 run.eval_episodes=5 run.threads=1 run.collector=sync run.progress_bar=false eval.log_videos=false \
 eval.episodes=0 run.max_wall_minutes=70 policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best"
 factor=${1:?usage: run.sh stall_penalty|small_mixed|odometry SEED}
 seed=${2:?seed}

@@ -2,11 +2,11 @@
 # SAM baseline on small_empty, lite Q-network, 3 training seeds, periodic evaluation and a best checkpoint.
 # Training (each resumes from its run folder when started again; run.max_wall_minutes stops and checkpoints):
 #   python -m herd.train +experiment=sam env=small_empty seed=0 eval.baselines=[random] eval.videos=1 \
-#       run.progress_bar=false run.threads=1 run.max_wall_minutes=100
+#       run.progress_bar=false run.threads=1 run.collector=sync run.max_wall_minutes=100
 #   python -m herd.train +experiment=sam env=small_empty seed=1 eval.videos=1 run.progress_bar=false \
-#       run.threads=1 run.max_wall_minutes=100
+#       run.threads=1 run.collector=sync run.max_wall_minutes=100
 #   python -m herd.train +experiment=sam env=small_empty seed=2 eval.videos=1 run.progress_bar=false \
-#       run.threads=1 run.max_wall_minutes=110
+#       run.threads=1 run.collector=sync run.max_wall_minutes=110
 # Evaluation on the test seeds (eval.seed=1, 20 episodes), as run for the tables in README.md:
 #   bash experiments/sam_small_empty/run.sh RUNS_ROOT    (SEEDS="0 1" for a subset)
 set -euo pipefail

@@ -4,7 +4,7 @@
 # on the large rooms), a periodic evaluation every 5,000 steps of 5 episodes per layout on the held-out
 # stream seed 1000 keeping checkpoints/best, the rest as the reference. Every row has this schedule.
 # Training (from the repository root; each resumes from its run folder when started again):
-#   C="trainer.total_steps=20000 run.eval_episodes=5 run.threads=1 run.progress_bar=false eval.log_videos=false \
+#   C="trainer.total_steps=20000 run.eval_episodes=5 run.threads=1 run.collector=sync run.progress_bar=false eval.log_videos=false \
 #      eval.episodes=0 run.max_wall_minutes=110"          # eval.episodes=0: the tables below evaluate `best`
 #   D=policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best   # the shipped lite low level
 #   for env in small_empty small_columns large_columns large_divider; do

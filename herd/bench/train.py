@@ -63,6 +63,10 @@ def bench(overrides: Sequence[str], steps: int = 200, warmup: int = 100, skip: i
     if str(cfg.trainer.name) != "dqn":
         raise ValueError(f"herd.bench.train times the Double DQN trainer; trainer.name={cfg.trainer.name}")
     cfg.trainer.batch_size = min(int(cfg.trainer.batch_size), warmup)  # a sample needs that many transitions
+    if str(cfg.run.get("collector", "sync")) == "auto":  # the collector of a full-length run, not of this window
+        from herd.training.collector_choice import AUTO_MIN_STEPS, choose_collector  # (the landed tree has no auto)
+
+        cfg.run.collector = choose_collector("auto", AUTO_MIN_STEPS)
     profile = StepProfile()
     with tempfile.TemporaryDirectory(prefix="herd-bench-train-") as run_dir, DQNTrainer(cfg, run_dir) as trainer:
         counted: list[int] = []  # the update count where the window opens

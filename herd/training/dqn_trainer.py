@@ -18,7 +18,8 @@ With `run.eval_every > 0` the greedy policy is also evaluated at those same epis
 improvement of its score is written to `checkpoints/best/`.
 
 With `run.collector=overlap` the updates run in a learner process beside the collector, one update round
-behind it (herd.training.overlap); the loop drains it before each checkpoint, evaluation and stop.
+behind it (herd.training.overlap); the loop drains it before each checkpoint, evaluation and stop. The
+default, `auto`, overlaps on two or more cores (herd.training.collector_choice).
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ from herd.training.builders import (
     build_qnet,
     resolve_device,
 )
+from herd.training.collector_choice import choose_collector, usable_cores
 from herd.training.double_dqn import compile_qnet
 from herd.training.overlap import LearnerProcess, copy_weights
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
@@ -209,6 +211,11 @@ class DQNTrainer(RunLogger):
         check_options(cfg)
         check_low_level(cfg)
 
+    def _resumed_config(self) -> dict | None:
+        """The config of the checkpoint this run resumes from (None for a new run)."""
+        folder = Checkpointer(self.run_dir / "checkpoints").latest()
+        return None if folder is None else json.loads((folder / "config.json").read_text())
+
     def __init__(self, cfg: Any, run_dir: str | Path) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
@@ -217,7 +224,14 @@ class DQNTrainer(RunLogger):
         check_policy_config(cfg, self.PROVIDES)
         self.check(cfg)
         self.device = resolve_device(cfg.device)
-        set_threads(int(cfg.run.threads))
+        # run.collector=auto becomes sync or overlap here, and the config (so each checkpoint) records which
+        self.collector = choose_collector(str(cfg.run.collector), int(cfg.trainer.total_steps), self._resumed_config())
+        if self.collector != cfg.run.collector:
+            _log.info("run.collector=%s: %s (%d usable cores)", cfg.run.collector, self.collector, usable_cores())
+            cfg.run.collector = self.collector
+            self.config = OmegaConf.to_container(cfg, resolve=True)
+        threads = int(cfg.run.threads) or (1 if self.collector == "overlap" else 0)  # overlap: one core each
+        set_threads(threads)
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
@@ -228,7 +242,7 @@ class DQNTrainer(RunLogger):
         self.dqn = build_dqn(cfg, self.net)
         # run.collector=overlap: the collector acts with its own copy of the Q-network (the learner process
         # changes self.net, in shared memory, meanwhile), refreshed from self.net after each round of updates
-        self.overlapped = str(cfg.run.get("collector", "sync")) == "overlap"
+        self.overlapped = self.collector == "overlap"
         self.act_net = copy.deepcopy(self.net) if self.overlapped else self.net
         actor = make_qvalue_actor(self.act_net) if self.overlapped else self.dqn.actor
         self.policy, self.egreedy = build_exploration(cfg, actor, self.device)
@@ -246,7 +260,7 @@ class DQNTrainer(RunLogger):
         self.buffer = build_buffer(cfg, self.buffer_rng)
         # run.collector=overlap: the Double DQN updates run in this learner process (started on first use)
         compiled = bool(cfg.run.get("compile", False))
-        learner_threads = int(cfg.run.get("learner_threads", 0)) or int(cfg.run.threads)
+        learner_threads = int(cfg.run.get("learner_threads", 0)) or threads
         self.learner = LearnerProcess(self.dqn, self.buffer, learner_threads, compiled) if self.overlapped else None
         if compiled and not self.overlapped:
             compile_qnet(self.dqn)

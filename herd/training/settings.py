@@ -17,7 +17,7 @@ from typing import Any, get_type_hints
 
 from omegaconf import DictConfig, OmegaConf
 
-COLLECTORS = ("sync", "overlap")  # run.collector (herd.training.overlap)
+from herd.training.collector_choice import COLLECTORS
 
 
 class ConfigError(ValueError):
@@ -55,8 +55,9 @@ class RunSettings:
     channels_last: bool  # CUDA only
     bf16: bool  # autocast the forward passes and the loss in bfloat16
     max_wall_minutes: float  # > 0: checkpoint and stop after this many minutes (resume by running again)
-    # sync: collect, then learn, on one thread; overlap: the learner on a second thread, one step behind
-    collector: str = "sync"
+    # sync: collect, then learn, in one process; overlap: the learner in a second process, one round behind;
+    # auto: overlap on two or more cores (herd.training.collector_choice)
+    collector: str = "auto"
     learner_threads: int = 0  # overlap: torch threads of the learner process (0: run.threads)
     # torch.compile the Q-network's update and HeRD's diffusion sampler (one env); minutes to compile once
     compile: bool = False

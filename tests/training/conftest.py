@@ -7,9 +7,12 @@ import pytest
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 
 # A tiny SAM run on small_empty: a small lite network, short episodes (4 steps without a delivery end
-# one), a buffer larger than the run, no evaluation; every step logged to CSV.
+# one), a buffer larger than the run, no evaluation; every step logged to CSV. The synchronous loop, not
+# run.collector=auto's choice by core count and run length: a test must not depend on the machine's cores
+# (the overlapped loop's tests ask for it).
 TINY_RUN = (
     "+experiment=sam",
+    "run.collector=sync",
     "env=small_empty",
     "env.inactivity_cutoff=4",
     "qnet.kwargs.widths=[8,8,8]",
