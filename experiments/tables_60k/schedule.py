@@ -21,8 +21,9 @@ from herd.evaluation.curves import read_scalar
 HERE = Path(__file__).resolve().parent
 EXPERIMENTS = HERE.parent
 PAPER_HERD_MEAN = (10.00 + 10.00 + 19.80 + 19.60) / 4  # Table I's HeRD row, mean over the four rooms
+HERD_60K = sorted(HERE.glob("runs/herd_seed*"))  # the lite-60k HeRD seeds shipped so far
 RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
-    "HeRD lite-60k, overlap (seed 0)": [HERE / "runs/herd_seed0"],
+    f"HeRD lite-60k, overlap (seeds {', '.join(r.name.removeprefix('herd_seed') for r in HERD_60K)})": HERD_60K,
     "HeRD lite-20k, sync (seeds 0, 1)": [EXPERIMENTS / f"tables_lite/runs/herd_seed{s}" for s in (0, 1)],
     "cumulative progress lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/cumulative_progress_seed0"],
     "only diffusion lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/only_diffusion_seed0"],
