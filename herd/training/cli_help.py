@@ -31,7 +31,7 @@ MAIN_KEYS = (
     ("policy.checkpoints.diffusion=RUN", "the diffusion low level HeRD runs with (qnet: the Q-network)"),
     ("run.threads=N", "torch CPU threads (0: torch's default)"),
     ("run.max_wall_minutes=M", "stop cleanly at the next episode end after M minutes (resumable)"),
-    ("run.collector=overlap", "updates in a learner process beside the env steps"),
+    ("run.collector=auto", "auto: the updates in a learner process on 2+ cores (overlap), else sync"),
     ("eval.episodes=20", "final greedy test episodes per layout (eval.layouts)"),
 )
 EXAMPLES = (

@@ -57,7 +57,7 @@ def test_auto_resumes_a_synchronous_run_synchronously(tiny_config, one_torch_thr
     assert saved["run"]["collector"] == "sync"
     monkeypatch.setattr(choice, "usable_cores", lambda: 2)
     monkeypatch.setattr(choice, "AUTO_MIN_STEPS", 10)
-    # the same config but for auto (and a longer schedule, which a resume may not change: same total here)
+    # the same run, now under auto
     resumed = DQNTrainer(tiny_config("trainer.total_steps=20", "run.collector=auto", *common), tmp_path)
     assert resumed.collector == "sync" and resumed.learner is None
     assert resumed.resumed_from is not None  # the config check passed: the run resumed
