@@ -12,11 +12,14 @@ path to it changes, so a difference between rows is the low level's.
 from __future__ import annotations
 
 import csv
+import json
 import statistics
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-COLLISION_PENALTY = 0.25  # reference §7: -0.25 per step whose robot touched a static obstacle
+# the reward per step whose robot touched a static obstacle, as the evaluated run was trained (-0.25, reference §7)
+TRAINED = json.loads((HERE / "runs/herd_seed0/checkpoints/best/config.json").read_text())
+COLLISION_PENALTY = -float(TRAINED["reward"]["collision"])
 EVALS = (  # (row, folder under HERE, what changes)
     ("HeRD as trained", "runs/herd_seed0/eval/best_step_00040165", "shortest path for pushes, else DDIM-15 diffusion"),
     ("DDPM-15 sampler", "cross_eval/ddpm", "`--set diffusion.sampler=ddpm`: the reference code's sampler"),

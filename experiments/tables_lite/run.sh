@@ -34,8 +34,9 @@ for src in "$runs"/*/+experiment=*trainer.total_steps=20000*; do
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
 bash experiments/tables_two_seeds.sh "$out" herd,no_diffusion "${copies[@]}"
-# HeRD beside SAM on each environment's first test room (eval seed 1: both drove the same room)
-for env in small_empty small_columns large_columns large_divider; do
+# HeRD beside SAM on the first test room (eval seed 1: both drove the same room) of the two environments the
+# README's figure shows: one small GIF per figure panel
+for env in small_empty large_columns; do
   sam=$(ls "$out"/runs/sam_${env}_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)
   herd=$(ls "$out"/runs/herd_seed0/eval/best_step_????????/videos/*_${env}_ep00.gif 2>/dev/null | head -n 1 || true)
   if [ -n "$sam" ] && [ -n "$herd" ]; then

@@ -213,12 +213,13 @@ class DQNTrainer(RunLogger):
 
     def _resumed_config(self) -> dict | None:
         """The config of the checkpoint this run resumes from (None for a new run)."""
-        folder = Checkpointer(self.run_dir / "checkpoints").latest()
+        folder = self.checkpoints.latest()
         return None if folder is None else json.loads((folder / "config.json").read_text())
 
     def __init__(self, cfg: Any, run_dir: str | Path) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
+        self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
         self.config = OmegaConf.to_container(cfg, resolve=True)
         check_config(cfg)  # one error for every unknown, missing, mistyped or out-of-range key
         check_policy_config(cfg, self.PROVIDES)
@@ -268,7 +269,6 @@ class DQNTrainer(RunLogger):
             self._path_policy().sampler.compile()
         self.step_callbacks: list[Callable[[int], None]] = []  # called with the frame count each loop iteration
         self.env_callbacks: list[Callable[[Any], None]] = []  # called with the training env once it is built
-        self.checkpoints = Checkpointer(self.run_dir / "checkpoints")
         self.validator = None
         if int(cfg.run.eval_every) > 0:
             greedy = make_qvalue_actor(self.net)

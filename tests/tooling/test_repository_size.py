@@ -7,9 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-# bytes of tracked files under experiments/: room for the lite-60k tables' best checkpoints (about 0.5 MB
-# each, one per training run) beside the lite-20k ones; GIFs and buffers stay out
-EXPERIMENTS_BUDGET = 24_000_000
+EXPERIMENTS_BUDGET = 20_000_000  # bytes of tracked files under experiments/
 GIF_BUDGET = 1_100_000  # one figure GIF (reduced size and frame rate)
 CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.io.ship: no optimizer, target net or buffer)
 
