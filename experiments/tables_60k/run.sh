@@ -10,6 +10,9 @@
 #      eval.log_videos=false eval.episodes=0 run.max_wall_minutes=128 run.collector=overlap run.compile=true"
 #   D=policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best   # the shipped lite low level
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C $D        # Table I, HeRD
+#   OMP_NUM_THREADS=1 python -m herd.train +experiment=cumulative_progress seed=0 $C $D   # Table II rows: also
+#     no_diffusion, only_diffusion, no_step_penalty
+#   OMP_NUM_THREADS=1 python -m herd.train +experiment=sam env=large_columns seed=0 $C    # Table I, SAM per room
 # Then ship and evaluate (eval seeds 1 and 2, 20 episodes per environment, side by side, one thread each):
 #   bash experiments/tables_60k/run.sh herd_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
 set -euo pipefail
@@ -23,5 +26,7 @@ for pair in "$@"; do
   echo "$steps" > "$out/runs/$name/trained_steps.txt"
 done
 copies=("$out"/runs/*/)  # this sitting's copies and those committed from earlier ones
-bash experiments/tables_two_seeds.sh "$out" herd "${copies[@]}"
+# curves: every row trained on large_mixed (SAM trains one room per run: its curves would mix 10 and 20 boxes)
+bash experiments/tables_two_seeds.sh "$out" herd,cumulative_progress,no_diffusion,only_diffusion,no_step_penalty \
+  "${copies[@]}"
 .venv/bin/python -m herd.evaluation.targets "$out"/tables_seed{1,2} --out "$out/targets.md"

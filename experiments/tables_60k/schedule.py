@@ -21,9 +21,24 @@ from herd.evaluation.curves import read_scalar
 HERE = Path(__file__).resolve().parent
 EXPERIMENTS = HERE.parent
 PAPER_HERD_MEAN = (10.00 + 10.00 + 19.80 + 19.60) / 4  # Table I's HeRD row, mean over the four rooms
-HERD_60K = sorted(HERE.glob("runs/herd_seed*"))  # the lite-60k HeRD seeds shipped so far
+ROWS_60K = {"herd": "HeRD", "cumulative_progress": "cumulative progress", "no_diffusion": "no diffusion"}
+ROWS_60K |= {"only_diffusion": "only diffusion", "no_step_penalty": "no step penalty"}  # trained on large_mixed
+
+
+def shipped_60k() -> dict[str, list[Path]]:
+    """Label -> the lite-60k seeds of each row shipped so far (SAM's periodic evaluation is of its one room,
+    not the four rooms' mean, so it is not drawn here)."""
+    out = {}
+    for name, label in ROWS_60K.items():
+        runs = sorted(HERE.glob(f"runs/{name}_seed*"))
+        if runs:
+            seeds = ", ".join(r.name.removeprefix(f"{name}_seed") for r in runs)
+            out[f"{label} lite-60k, overlap (seed{'s' if len(runs) > 1 else ''} {seeds})"] = runs
+    return out
+
+
 RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
-    f"HeRD lite-60k, overlap (seeds {', '.join(r.name.removeprefix('herd_seed') for r in HERD_60K)})": HERD_60K,
+    **shipped_60k(),
     "HeRD lite-20k, sync (seeds 0, 1)": [EXPERIMENTS / f"tables_lite/runs/herd_seed{s}" for s in (0, 1)],
     "cumulative progress lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/cumulative_progress_seed0"],
     "only diffusion lite-20k (seed 0)": [EXPERIMENTS / "tables_lite/runs/only_diffusion_seed0"],

@@ -1,63 +1,137 @@
-"""HeRD's lite-60k training seeds one by one, and their spread (issue 20: a difference inside it is not a finding).
+"""Every row of the lite-60k tables seed by seed, and its training-seed spread (issue 20: a difference
+inside that spread is not a finding).
 
     python experiments/tables_60k/seeds.py > experiments/tables_60k/seeds.md
 
-From each shipped run's evaluations of its best checkpoint (runs/herd_seed*/eval/best_step_*[+eval.seed=2],
-herd.evaluate's summary.json): boxes and the reference's chord distance per room on eval seeds 1 and 2,
-then per room the mean over training seeds (each seed's mean over both eval seeds) with the standard
-error over training seeds, against the paper's HeRD row.
+Read from the tables' own CSVs (tables_seed{1,2}/table{1,2}.csv, herd.tables' per-training-seed columns),
+so it cannot go stale when a run is added. A training seed's value in a room is the mean of its two
+evaluations (eval seeds 1 and 2, 20 episodes each); a row's value is the mean over its training seeds with
+the standard error over them. "Distance" is the reference's chord sum, what the paper reports; odometry
+is the integrated path length beside it. Differences to HeRD carry both rows' training-seed errors,
+sqrt(se_a^2 + se_b^2), and are called inside the spread when smaller than twice that.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import statistics
 from pathlib import Path
 
+from herd.evaluation.paper_tables import ENV_TITLES, ENVIRONMENTS, LABELS, PAPER, TABLE1, TABLE2
+
 HERE = Path(__file__).resolve().parent
-ROOMS = {"small_empty": (10.00, 115), "small_columns": (10.00, 114), "large_columns": (19.80, 339)}
-ROOMS["large_divider"] = (19.60, 345)  # the paper's Table I HeRD row: boxes, distance (m)
+ROOT = HERE.parents[1]  # runs.json names checkpoints from the repository root
+EVAL_SEEDS = (1, 2)
+METRICS = ("boxes", "distance", "odometry")
+TITLE_TO_ENV = {title: env for env, title in ENV_TITLES.items()}
+Cell = dict[str, dict[int, float]]  # metric -> training seed -> mean over both eval seeds
 
 
-def summaries(run: Path) -> dict[int, dict]:
-    """Eval seed -> the herd policy's per-room statistics of the run's best checkpoint."""
+def read_cells(root: Path = HERE) -> dict[tuple[str, str], Cell]:
+    """{(experiment, room): metric -> training seed -> value}, averaged over the eval seeds that have it."""
+    values: dict[tuple[str, str], dict[str, dict[int, list[float]]]] = {}
+    for eval_seed in EVAL_SEEDS:
+        for stem in ("table1", "table2"):
+            path = root / f"tables_seed{eval_seed}" / f"{stem}.csv"
+            if not path.is_file():
+                continue
+            with open(path, newline="") as f:
+                for row in csv.DictReader(f):
+                    if stem == "table2" and row["experiment"] == "herd":
+                        continue  # HeRD's row is in both tables, identical
+                    cell = values.setdefault((row["experiment"], TITLE_TO_ENV[row["environment"]]), {})
+                    seeds = [int(s) for s in row["training_seeds"].split(";")]
+                    for metric in METRICS:
+                        column = row.get(f"{metric}_per_seed") or ""
+                        for seed, value in zip(seeds, column.split(";") if column else [], strict=False):
+                            cell.setdefault(metric, {}).setdefault(seed, []).append(float(value))
+    return {
+        key: {m: {s: statistics.mean(v) for s, v in sorted(per.items())} for m, per in cell.items()}
+        for key, cell in values.items()
+    }
+
+
+def mean_se(per_seed: dict[int, float]) -> tuple[float, float]:
+    """Mean over training seeds and its standard error (nan with one seed)."""
+    xs = list(per_seed.values())
+    return statistics.mean(xs), statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
+
+
+def best_steps(root: Path = HERE) -> dict[tuple[str, int, str], int]:
+    """(experiment, training seed, training layout) -> the step of the best checkpoint the tables evaluated."""
     out = {}
-    for folder in sorted(run.glob("eval/best_step_*")):
-        seed = 2 if folder.name.endswith("+eval.seed=2") else 1
-        out[seed] = json.loads((folder / "summary.json").read_text())["herd"]
+    for run in json.loads((root / "tables_seed1" / "runs.json").read_text())["runs"]:
+        score = json.loads((ROOT / run["checkpoint"] / "score.json").read_text())
+        out[(run["experiment"], run["training_seed"], run["training_layout"])] = int(score["step"])
     return out
 
 
+def _pm(mean: float, se: float, digits: int, sign: str = "") -> str:
+    return f"{mean:{sign}.{digits}f}" + ("" if math.isnan(se) else f" ± {se:.{digits}f}")
+
+
 def main() -> None:
-    runs = sorted(HERE.glob("runs/herd_seed*"))
-    print("| training seed | best at step | " + " | ".join(ROOMS) + " |")
-    print("|---|---|" + "---|" * len(ROOMS))
-    per_room: dict[str, list[tuple[float, float]]] = {room: [] for room in ROOMS}
-    for run in runs:
-        stats = summaries(run)
-        step = json.loads((run / "checkpoints/best/score.json").read_text())["step"]
-        cells = []
-        for room in ROOMS:
-            pairs = [(stats[e][room]["boxes_mean"], stats[e][room]["distance_mean"]) for e in (1, 2)]
-            cells.append(" / ".join(f"{b:.2f}, {d:.0f} m" for b, d in pairs))
-            per_room[room].append((statistics.mean(p[0] for p in pairs), statistics.mean(p[1] for p in pairs)))
-        print(f"| {run.name.removeprefix('herd_seed')} | {step} | " + " | ".join(cells) + " |")
-    print("\n(eval seed 1 / eval seed 2: boxes, distance; 20 episodes each)\n")
-    print("| room | seeds | boxes (mean ± training-seed SE) | paper | distance (m) | paper | x paper |")
-    print("|---|---|---|---|---|---|---|")
-    for room, (paper_boxes, paper_distance) in ROOMS.items():
-        values = per_room[room]
-        n = len(values)
-
-        def mean_se(xs: list[float], n: int = n) -> tuple[float, float]:
-            return statistics.mean(xs), (statistics.stdev(xs) / math.sqrt(n) if n > 1 else float("nan"))
-
-        (b, bse), (d, dse) = mean_se([v[0] for v in values]), mean_se([v[1] for v in values])
-        print(
-            f"| {room} | {n} | {b:.2f} ± {bse:.2f} | {paper_boxes:.2f} | {d:.0f} ± {dse:.0f} | {paper_distance} "
-            f"| {d / paper_distance:.2f} |"
-        )
+    cells = read_cells()
+    experiments = [e for e in (*TABLE1, *TABLE2[1:]) if any(k[0] == e for k in cells)]
+    steps = best_steps()
+    print("## Seed by seed (boxes, distance m; each the mean of eval seeds 1 and 2, 20 episodes each)\n")
+    print("| row | training seed | best at step | " + " | ".join(ENV_TITLES[r] for r in ENVIRONMENTS) + " |")
+    print("|---|---|---|" + "---|" * len(ENVIRONMENTS))
+    for experiment in experiments:
+        seeds = sorted({s for (e, _), c in cells.items() if e == experiment for s in c["boxes"]})
+        for seed in seeds:
+            row, best = [], []
+            for room in ENVIRONMENTS:
+                c = cells.get((experiment, room))
+                if c is None or seed not in c["boxes"]:
+                    row.append("")
+                    continue
+                row.append(f"{c['boxes'][seed]:.2f}, {c['distance'][seed]:.0f} m")
+                layout = room if experiment == "sam" else "large_mixed"
+                best.append(str(steps.get((experiment, seed, layout), "?")))
+            step_cell = best[0] if len(set(best)) == 1 else " / ".join(best)
+            print(f"| {LABELS[experiment]} | {seed} | {step_cell} | " + " | ".join(row) + " |")
+    print("\n## Each row: mean ± standard error over training seeds\n")
+    print("| row | room | seeds | boxes | paper | distance (m) | paper | x paper | odometry (m) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for experiment in experiments:
+        for room in ENVIRONMENTS:
+            c = cells.get((experiment, room))
+            if c is None:
+                continue
+            (b, bse), (d, dse) = mean_se(c["boxes"]), mean_se(c["distance"])
+            odometry = _pm(*mean_se(c["odometry"]), 0) if c.get("odometry") else "-"
+            paper = PAPER[experiment][room]
+            print(
+                f"| {LABELS[experiment]} | {ENV_TITLES[room]} | {len(c['boxes'])} | {_pm(b, bse, 2)} | "
+                f"{paper[0]:.2f} | {_pm(d, dse, 0)} | {paper[2]} | {d / paper[2]:.2f} | {odometry} |"
+            )
+    print("\n## Against HeRD: row minus HeRD ± the two rows' training-seed errors (paper's difference)\n")
+    print("| row | room | seeds row / HeRD | boxes | paper | distance (m) | paper | boxes, distance inside 2 SE |")
+    print("|---|---|---|---|---|---|---|---|")
+    for experiment in experiments:
+        if experiment == "herd":
+            continue
+        for room in ENVIRONMENTS:
+            a, h = cells.get((experiment, room)), cells.get(("herd", room))
+            if a is None or h is None:
+                continue
+            diffs, inside = [], []
+            for metric in ("boxes", "distance"):
+                (ma, sa), (mh, sh) = mean_se(a[metric]), mean_se(h[metric])
+                se = math.sqrt(sa**2 + sh**2)
+                diffs.append((ma - mh, se))
+                inside.append("?" if math.isnan(se) else ("yes" if abs(ma - mh) < 2 * se else "no"))
+            pa, ph = PAPER[experiment][room], PAPER["herd"][room]
+            (db, sb), (dd, sd) = diffs
+            print(
+                f"| {LABELS[experiment]} | {ENV_TITLES[room]} | {len(a['boxes'])} / {len(h['boxes'])} | "
+                f"{_pm(db, sb, 2, '+')} | {pa[0] - ph[0]:+.2f} | {_pm(dd, sd, 0, '+')} | {pa[2] - ph[2]:+.0f} | "
+                f"{', '.join(inside)} |"
+            )
+    print("\n(`?`: a row with one training seed has no spread to compare against.)")
 
 
 if __name__ == "__main__":
