@@ -21,7 +21,7 @@ out=experiments/tables_60k
 for pair in "$@"; do
   name=${pair%%=*}; src=${pair#*=}
   steps=$(basename "$(ls -d "$src"/checkpoints/step_* | tail -n 1)" | sed 's/step_0*//')
-  echo "$name: trained to step $steps of 61000 ($src)"
+  echo "$name: last checkpoint at step $steps of 61000 ($src)"  # wall_clock.json: the step the logs reached
   bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
   echo "$steps" > "$out/runs/$name/trained_steps.txt"
 done
