@@ -12,7 +12,8 @@
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C $D        # Table I, HeRD
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=cumulative_progress seed=0 $C $D   # Table II rows: also
 #     no_diffusion, only_diffusion, no_step_penalty
-#   OMP_NUM_THREADS=1 python -m herd.train +experiment=sam env=large_columns seed=0 $C    # Table I, SAM per room
+#   OMP_NUM_THREADS=1 nice -n 19 python -m herd.train +experiment=sam env=large_columns seed=0 $C run.collector=sync
+#     # Table I, SAM per room (as run here: synchronous, in the core time an overlapped run leaves idle)
 # Then ship and evaluate (eval seeds 1 and 2, 20 episodes per environment, side by side, one thread each):
 #   bash experiments/tables_60k/run.sh herd_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
 set -euo pipefail
