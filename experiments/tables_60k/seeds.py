@@ -13,19 +13,18 @@ sqrt(se_a^2 + se_b^2), and are called inside the spread when smaller than twice 
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import statistics
 from pathlib import Path
 
+from herd.evaluation import targets
 from herd.evaluation.paper_tables import ENV_TITLES, ENVIRONMENTS, LABELS, PAPER, TABLE1, TABLE2
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]  # runs.json names checkpoints from the repository root
 EVAL_SEEDS = (1, 2)
 METRICS = ("boxes", "distance", "odometry")
-TITLE_TO_ENV = {title: env for env, title in ENV_TITLES.items()}
 Cell = dict[str, dict[int, float]]  # metric -> training seed -> mean over both eval seeds
 
 
@@ -33,20 +32,14 @@ def read_cells(root: Path = HERE) -> dict[tuple[str, str], Cell]:
     """{(experiment, room): metric -> training seed -> value}, averaged over the eval seeds that have it."""
     values: dict[tuple[str, str], dict[str, dict[int, list[float]]]] = {}
     for eval_seed in EVAL_SEEDS:
-        for stem in ("table1", "table2"):
-            path = root / f"tables_seed{eval_seed}" / f"{stem}.csv"
-            if not path.is_file():
-                continue
-            with open(path, newline="") as f:
-                for row in csv.DictReader(f):
-                    if stem == "table2" and row["experiment"] == "herd":
-                        continue  # HeRD's row is in both tables, identical
-                    cell = values.setdefault((row["experiment"], TITLE_TO_ENV[row["environment"]]), {})
-                    seeds = [int(s) for s in row["training_seeds"].split(";")]
-                    for metric in METRICS:
-                        column = row.get(f"{metric}_per_seed") or ""
-                        for seed, value in zip(seeds, column.split(";") if column else [], strict=False):
-                            cell.setdefault(metric, {}).setdefault(seed, []).append(float(value))
+        folder = root / f"tables_seed{eval_seed}"
+        if not folder.is_dir():
+            continue
+        for key, cell in targets.read_cells(folder).items():
+            for metric in METRICS:
+                per_seed = getattr(cell, f"{metric}_per_seed")
+                for seed, value in zip(cell.training_seeds, per_seed, strict=False):
+                    values.setdefault(key, {}).setdefault(metric, {}).setdefault(seed, []).append(value)
     return {
         key: {m: {s: statistics.mean(v) for s, v in sorted(per.items())} for m, per in cell.items()}
         for key, cell in values.items()

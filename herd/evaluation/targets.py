@@ -47,6 +47,8 @@ class Cell:
     boxes_per_seed: tuple[float, ...]
     distance_per_seed: tuple[float, ...]
     odometry_mean: float | None = None  # None: a table written before odometry was a column
+    training_seeds: tuple[int, ...] = ()  # the seeds behind the *_per_seed values, in their order
+    odometry_per_seed: tuple[float, ...] = ()  # (): a table written before odometry was a column
 
     def mean(self, metric: str) -> float:
         return getattr(self, f"{metric}_mean")
@@ -83,6 +85,8 @@ def read_cells(tables_dir: Path) -> dict[tuple[str, str], Cell]:
                         boxes_per_seed=tuple(float(v) for v in row["boxes_per_seed"].split(";")),
                         distance_per_seed=tuple(float(v) for v in row["distance_per_seed"].split(";")),
                         odometry_mean=float(row["odometry_mean"]) if row.get("odometry_mean") else None,
+                        training_seeds=tuple(int(v) for v in row["training_seeds"].split(";")),
+                        odometry_per_seed=tuple(float(v) for v in (row.get("odometry_per_seed") or "").split(";") if v),
                     )
                 except (KeyError, ValueError) as err:
                     raise TargetsError(f"{path}: a row is not a herd.tables row ({err!r})") from err

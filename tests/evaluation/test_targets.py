@@ -117,3 +117,15 @@ def test_the_odometry_is_shown_beside_distance_where_the_tables_have_it(tmp_path
     assert "| odometry HeRD / SAM (m) |" in text and "| 260 / - |" in text
     assert "| SmallEmpty | 9.50 (10.00) | 200 (115) | 260 |" in text
     assert "chord sum" in text and "integrated path length" in text
+
+
+def test_a_cell_keeps_which_training_seed_each_value_is(tmp_path):
+    out = tmp_path / "tables"
+    out.mkdir()
+    herd = row("herd", "small_empty", [9.5, 9.0], [200.0, 210.0])
+    herd["training_seeds"], herd["odometry_per_seed"] = "3;7", "250.0000;270.0000"
+    (out / "table1.csv").write_text(csv_text([herd, row("sam", "small_empty", [9.0], [300.0])]))
+    cells = targets.read_cells(out)
+    assert cells[("herd", "small_empty")].training_seeds == (3, 7)
+    assert cells[("herd", "small_empty")].odometry_per_seed == (250.0, 270.0)
+    assert cells[("sam", "small_empty")].odometry_per_seed == ()  # a table from before odometry was a column
