@@ -15,12 +15,21 @@ from herd.evaluate import evaluate
 from herd.evaluation.trace import trace_first_steps, trace_mismatches
 
 RUNS = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs"
-# every shipped SAM run; a large-room episode takes up to about 90 s to replay here, so those are `slow`
+# every SAM run whose network is still in the tree (the ones a lite-60k run superseded left it:
+# tables_lite/README.md); a large-room episode takes up to about 90 s to replay here, so those are `slow`
 # (the small rooms test the same path)
 SAM_RUNS = [
     pytest.param(p.name, marks=pytest.mark.slow) if "_large_" in p.name else p.name
     for p in sorted(RUNS.glob("sam_*_seed*"))
+    if (p / "checkpoints" / "best" / "state.pt").exists()
 ]
+
+
+def test_the_small_room_sam_networks_stay_in_the_tree():
+    """test_ship and the fast replays below rely on them; retiring them would silently empty this file."""
+    assert {"sam_small_empty_seed0", "sam_small_empty_seed1"} <= {
+        p if isinstance(p, str) else p.values[0] for p in SAM_RUNS
+    }
 
 
 def _held_eval(run: Path) -> Path:
