@@ -16,6 +16,8 @@ import json
 import statistics
 from pathlib import Path
 
+from herd.evaluation.step_ratios import step_ratios
+
 HERE = Path(__file__).resolve().parent
 # the reward per step whose robot touched a static obstacle, as the evaluated run was trained (-0.25, reference §7)
 TRAINED = json.loads((HERE / "runs/herd_seed0/checkpoints/best/config.json").read_text())
@@ -39,22 +41,21 @@ def room_rows(path: Path) -> dict[str, list[dict[str, str]]]:
 
 
 def cells(rows: list[dict[str, str]]) -> list[str]:
-    """The table's cells for one room's episodes."""
+    """The table's cells for one room's episodes: means per episode, then herd.evaluation.step_ratios."""
 
     def mean(key: str) -> float:
         return statistics.mean(float(r[key]) for r in rows)
 
-    steps = mean("steps")
-    collisions = -mean("reward_collision") / COLLISION_PENALTY
+    ratios = step_ratios(rows, -COLLISION_PENALTY)
     return [
         f"{mean('boxes'):.2f}",
         f"{mean('distance'):.0f}",
         f"{mean('odometry'):.0f}",
-        f"{steps:.0f}",
-        f"{mean('distance') / steps:.2f}",
-        f"{collisions / steps:.2f}",
-        f"{mean('stall_steps') / steps:.3f}",
-        f"{mean('near_goal_steps') / steps:.3f}",
+        f"{mean('steps'):.0f}",
+        f"{ratios['m per step']:.2f}",
+        f"{ratios['collision share']:.2f}",
+        f"{ratios['stall share']:.3f}",
+        f"{ratios['near-goal share']:.3f}",
     ]
 
 
