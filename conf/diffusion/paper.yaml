@@ -9,7 +9,8 @@ kwargs:
   n_groups: 8  # GroupNorm groups
   step_embed_dim: 256  # sinusoidal timestep embedding -> Linear 256->1024 -> Mish -> Linear 1024->256
 horizon: 32  # waypoints per path
-sampler: ddim  # ddim | ddpm (ddpm with inference_steps=15 is the reference's own sampler)
+sampler: ddpm  # ddpm | ddim. ddpm at 15 steps is the reference's sampler in every commit of its code, the
+# paper's runs included; the paper's text says DDIM (docs/low_level.md, "Sampler"). ddim: the text's reading
 inference_steps: 15  # denoising steps at sampling
 train_steps: 100  # DDPM training timesteps (squared-cosine betas, epsilon prediction, clipped x0)
 timestep_spacing: leading  # diffusers' spacing: leading visits [84, 78, ..., 0] at 15 steps (reference); trailing starts at 99

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 C="trainer.total_steps=10000 run.eval_episodes=5 run.threads=1 run.collector=sync run.progress_bar=false eval.log_videos=false \
-eval.episodes=0 run.max_wall_minutes=70 policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best"
+eval.episodes=0 run.max_wall_minutes=70 policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"  # as the shipped runs (docs/low_level.md, "Sampler")
 factor=${1:?usage: run.sh stall_penalty|small_mixed|odometry SEED}
 seed=${2:?seed}
 case $factor in

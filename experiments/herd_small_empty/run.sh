@@ -9,7 +9,7 @@
 #     trainer.eps_init=0.1 trainer.warmup=policy trainer.learning_starts=500 trainer.eps_steps=3000 trainer.total_steps=8000 \
 #     run.eval_every=2000 run.eval_episodes=10 eval.layouts=[small_empty] eval.episodes=20 eval.videos=1 \
 #     run.threads=1 run.collector=sync run.progress_bar=false run.max_wall_minutes=80"
-#   python -m herd.train +experiment=herd $COMMON policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best
+#   python -m herd.train +experiment=herd $COMMON policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim  # as run
 #   python -m herd.train +experiment=no_diffusion $COMMON
 # Then: bash experiments/herd_small_empty/run.sh RUNS_ROOT   (copies the runs' best checkpoints and logs here,
 # without replay buffers, and writes the tables and the curves from the copies)

@@ -8,7 +8,9 @@
 # Training (from the repository root; a run resumes from its folder when started again):
 #   C="trainer.total_steps=60000 run.eval_every=10000 run.eval_episodes=5 run.threads=1 run.progress_bar=false \
 #      eval.log_videos=false eval.episodes=0 run.max_wall_minutes=128 run.collector=overlap run.compile=true"
-#   D=policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best   # the shipped lite low level
+#   D="policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"
+#     # the shipped lite low level, with the sampler every row here trained with (the default was ddim until
+#     # docs/low_level.md "Sampler" made it the reference code's ddpm; keep ddim so that the rows compare)
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C $D        # Table I, HeRD
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=cumulative_progress seed=0 $C $D   # Table II rows: also
 #     no_diffusion, only_diffusion, no_step_penalty

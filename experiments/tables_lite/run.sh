@@ -6,7 +6,7 @@
 # Training (from the repository root; each resumes from its run folder when started again):
 #   C="trainer.total_steps=20000 run.eval_episodes=5 run.threads=1 run.collector=sync run.progress_bar=false eval.log_videos=false \
 #      eval.episodes=0 run.max_wall_minutes=110"          # eval.episodes=0: the tables below evaluate `best`
-#   D=policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best   # the shipped lite low level
+#   D="policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"  # as run
 #   for env in small_empty small_columns large_columns large_divider; do
 #     python -m herd.train +experiment=sam env=$env seed=0 $C; done                # Table I, SAM
 #   python -m herd.train +experiment=herd seed=0 $C $D                              # Table I, HeRD (large_mixed)

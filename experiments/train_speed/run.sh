@@ -15,7 +15,7 @@ cp herd/bench/train.py herd/bench/cli.py "$landed/herd/bench/"
 mkdir -p "$landed/herd/io" && cp herd/io/__init__.py herd/io/threads.py "$landed/herd/io/"  # its --threads
 cp herd/training/step_profile.py "$landed/herd/training/"
 lscpu | grep -E "Model name|^CPU\(s\)|Flags" > "$out/machine.txt"
-D=policy.checkpoints.diffusion=$PWD/experiments/diffusion_paths/checkpoint_best
+D="policy.checkpoints.diffusion=$PWD/experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"  # as measured
 STEPS=${STEPS:-200}
 : > "$out/results.jsonl"
 tag() { sed "s/^{/{\"tree\": \"$1\", /" >> "$out/results.jsonl"; }

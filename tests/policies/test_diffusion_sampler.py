@@ -86,14 +86,15 @@ def test_one_generator_per_element_is_batch_independent(net, kind):
 
 
 def test_scheduler_options(net):
-    ddpm15 = DiffusionSampler(net, sampler="ddpm", inference_steps=15)
+    ddpm15 = DiffusionSampler(net)  # the default: the reference code's sampler (docs/low_level.md, "Sampler")
+    assert (ddpm15.sampler, ddpm15.inference_steps) == ("ddpm", 15)
     assert ddpm15.timesteps == list(range(84, -1, -6))  # the reference's sampler: leading spacing
     assert type(ddpm15.scheduler).__name__ == "DDPMScheduler"
-    ddim = DiffusionSampler(net)
+    ddim = DiffusionSampler(net, sampler="ddim")
     assert type(ddim.scheduler).__name__ == "DDIMScheduler" and len(ddim.timesteps) == 15
     assert ddim.timesteps == ddpm15.timesteps
     assert DiffusionSampler(net, sampler="ddpm", inference_steps=100).timesteps == list(range(99, -1, -1))
-    trailing = DiffusionSampler(net, timestep_spacing="trailing")
+    trailing = DiffusionSampler(net, sampler="ddim", timestep_spacing="trailing")
     assert trailing.timesteps[0] == 99 and len(trailing.timesteps) == 15
     tr = ddim.training_scheduler
     cfg = tr.config
