@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# HeRD trained with the reference code's DDPM-15 sampler (the default since docs/low_level.md "Sampler"),
+# against the lite-60k HeRD rows trained with DDIM-15 (experiments/tables_60k): does the sampler the paper's
+# code ran explain part of the distance gap to the paper once the Q-network trains with it (issue 20)?
+# Training, as the lite-60k HeRD rows except the sampler (from the repository root):
+#   C="trainer.total_steps=60000 run.eval_every=10000 run.eval_episodes=5 run.threads=1 run.progress_bar=false \
+#      eval.log_videos=false eval.episodes=0 run.max_wall_minutes=70 run.collector=overlap run.compile=true"
+#   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C \
+#     policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best          # diffusion.sampler=ddpm
+# Then ship it and evaluate its best checkpoint on eval seeds 1 and 2, 20 episodes per room, side by side:
+#   bash experiments/herd_sampler/run.sh ddpm_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out=experiments/herd_sampler
+for pair in "$@"; do
+  name=${pair%%=*}; src=${pair#*=}
+  bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
+  for seed in 1 2; do  # herd.evaluate's default folders: eval/best_step_N and eval/best_step_N+eval.seed=2
+    extra=(); [ "$seed" = 1 ] || extra=(--set eval.seed=2)
+    OMP_NUM_THREADS=1 .venv/bin/python -m herd.evaluate "$out/runs/$name/checkpoints/best" --episodes 20 \
+      --seed "$seed" --videos 0 --threads 1 "${extra[@]}" > "$out/runs/$name/eval_seed$seed.log" 2>&1 &
+  done
+  wait
+done
+.venv/bin/python experiments/herd_sampler/compare.py > "$out/results.md"
+cat "$out/results.md"
