@@ -196,7 +196,8 @@ class BoxDeliveryEnv(EnvBase):
         if waypoints is None:
             raise ValueError(
                 f"low_level={mode!r} needs a path this step: set 'waypoints' ({MAX_WAYPOINTS}, 2) and "
-                "'waypoints_valid' with at least 2 valid points"
+                "'waypoints_valid' with at least 2 valid points (a policy that writes no path, such as a "
+                "Q-network alone, drives with low_level='spfa': herd.evaluate --set env.low_level=spfa)"
             )
         if world.config.feasibility:
             waypoints[0] = world.robot_pose[:2]  # the policy's start is a float32 (maybe rounded) copy

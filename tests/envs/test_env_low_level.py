@@ -86,7 +86,7 @@ def test_herd_pushes_with_the_shortest_path_and_goes_around_with_the_given_one(e
 
 def test_diffusion_executes_the_given_path_and_needs_one(envs):
     env = envs["diffusion"]
-    with pytest.raises(ValueError, match="needs a path"):
+    with pytest.raises(ValueError, match="needs a path.*--set env.low_level=spfa"):
         _step(env, 100)
     with pytest.raises(ValueError, match="needs a path"):
         _step(env, 100, (torch.zeros(MAX_WAYPOINTS, 2), torch.zeros(MAX_WAYPOINTS, dtype=torch.bool)))
