@@ -16,9 +16,8 @@ for pair in "$@"; do
   name=${pair%%=*}; src=${pair#*=}
   bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
   for seed in 1 2; do  # herd.evaluate's default folders: eval/best_step_N and eval/best_step_N+eval.seed=2
-    extra=(); [ "$seed" = 1 ] || extra=(--set eval.seed=2)
     OMP_NUM_THREADS=1 .venv/bin/python -m herd.evaluate "$out/runs/$name/checkpoints/best" --episodes 20 \
-      --seed "$seed" --videos 0 --threads 1 "${extra[@]}" > "$out/runs/$name/eval_seed$seed.log" 2>&1 &
+      --seed "$seed" --videos 0 --threads 1 > "$out/runs/$name/eval_seed$seed.log" 2>&1 &
   done
   wait
 done

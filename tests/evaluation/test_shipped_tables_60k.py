@@ -1,5 +1,6 @@
-"""The lite-60k analyses committed beside the tables are what their scripts print from the tables' CSVs now:
-a run shipped without regenerating them, or a script changed without its output, fails here."""
+"""The analyses committed beside the lite-60k tables (and the sampler comparison against them) are what
+their scripts print from the committed CSVs now: a run shipped without regenerating them, or a script
+changed without its output, fails here."""
 
 import subprocess
 import sys
@@ -7,12 +8,20 @@ from pathlib import Path
 
 import pytest
 
-HERE = Path(__file__).resolve().parents[2] / "experiments" / "tables_60k"
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 
-@pytest.mark.parametrize("script", ["seeds", "distance", "cross_eval"])
-def test_a_committed_analysis_regenerates_byte_for_byte(script):
+@pytest.mark.parametrize(
+    "script, output",
+    [
+        ("tables_60k/seeds.py", "tables_60k/seeds.md"),
+        ("tables_60k/distance.py", "tables_60k/distance.md"),
+        ("tables_60k/cross_eval.py", "tables_60k/cross_eval.md"),
+        ("herd_sampler/compare.py", "herd_sampler/results.md"),
+    ],
+)
+def test_a_committed_analysis_regenerates_byte_for_byte(script, output):
     printed = subprocess.run(
-        [sys.executable, str(HERE / f"{script}.py")], check=True, capture_output=True, text=True
+        [sys.executable, str(EXPERIMENTS / script)], check=True, capture_output=True, text=True
     ).stdout
-    assert printed == (HERE / f"{script}.md").read_text(), f"regenerate: python {HERE.name}/{script}.py > {script}.md"
+    assert printed == (EXPERIMENTS / output).read_text(), f"regenerate: python experiments/{script} > {output}"
