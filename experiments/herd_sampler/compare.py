@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import statistics
 from pathlib import Path
 
 from herd.evaluation.paper_tables import ENV_TITLES, ENVIRONMENTS, PAPER
+from herd.evaluation.seed_spread import mean_se, plus_minus
 from herd.evaluation.step_ratios import step_ratios
 
 HERE = Path(__file__).resolve().parent
@@ -50,11 +50,6 @@ def seed_values(run: Path) -> dict[str, dict[str, float]]:
     return out
 
 
-def _pm(xs: list[float], digits: int) -> str:
-    text = f"{statistics.mean(xs):.{digits}f}"
-    return text + (f" ± {statistics.stdev(xs) / math.sqrt(len(xs)):.{digits}f}" if len(xs) > 1 else "")
-
-
 def main() -> None:
     values = {name: {run.name: seed_values(run) for run in runs} for name, runs in ROWS.items()}
     print("# HeRD's sampler, trained: DDPM-15 (the reference code's) against DDIM-15 (the paper's text)\n")
@@ -74,7 +69,9 @@ def main() -> None:
             seeds = [rooms[room] for rooms in runs.values() if room in rooms]
             if not seeds:
                 continue
-            cells = [_pm([s[c] for s in seeds], 2 if c in ("boxes", "m per step") else 1) for c in COLUMNS]
+            cells = [
+                plus_minus(*mean_se(s[c] for s in seeds), 2 if c in ("boxes", "m per step") else 1) for c in COLUMNS
+            ]
             print(f"| {ENV_TITLES[room]} | {name} | {len(seeds)} | " + " | ".join(cells) + " |")
         boxes, _, distance, _ = PAPER["herd"][room]
         print(f"| {ENV_TITLES[room]} | the paper's HeRD | | {boxes:.2f} | {distance:.0f} | | | |")

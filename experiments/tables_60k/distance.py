@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import csv
 import json
-import math
-import statistics
 from pathlib import Path
 
 from herd.evaluation.paper_tables import ENV_TITLES, ENVIRONMENTS, LABELS, PAPER, TABLE1, TABLE2
+from herd.evaluation.seed_spread import mean_se, plus_minus
 from herd.evaluation.step_ratios import RATIOS, step_ratios
 
 HERE = Path(__file__).resolve().parent
@@ -55,10 +54,7 @@ DIGITS = {"boxes": 2, "chord / odometry": 2, "m per step": 2, "steps per box": 1
 def _cell(values: list[float], column: str) -> str:
     share = column.endswith("share")
     scale, digits = (100.0, 1) if share else (1.0, DIGITS.get(column, 1))
-    xs = [v * scale for v in values]
-    text = f"{statistics.mean(xs):.{digits}f}"
-    if len(xs) > 1:
-        text += f" ± {statistics.stdev(xs) / math.sqrt(len(xs)):.{digits}f}"
+    text = plus_minus(*mean_se(v * scale for v in values), digits)
     return text + (" %" if share else "")
 
 

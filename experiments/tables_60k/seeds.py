@@ -20,6 +20,7 @@ from pathlib import Path
 
 from herd.evaluation import targets
 from herd.evaluation.paper_tables import ENV_TITLES, ENVIRONMENTS, LABELS, PAPER, TABLE1, TABLE2
+from herd.evaluation.seed_spread import mean_se, plus_minus
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]  # runs.json names checkpoints from the repository root
@@ -46,12 +47,6 @@ def read_cells(root: Path = HERE) -> dict[tuple[str, str], Cell]:
     }
 
 
-def mean_se(per_seed: dict[int, float]) -> tuple[float, float]:
-    """Mean over training seeds and its standard error (nan with one seed)."""
-    xs = list(per_seed.values())
-    return statistics.mean(xs), statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
-
-
 def best_steps(root: Path = HERE) -> dict[tuple[str, int, str], int]:
     """(experiment, training seed, training layout) -> the step of the best checkpoint the tables evaluated."""
     out = {}
@@ -59,10 +54,6 @@ def best_steps(root: Path = HERE) -> dict[tuple[str, int, str], int]:
         score = json.loads((ROOT / run["checkpoint"] / "score.json").read_text())
         out[(run["experiment"], run["training_seed"], run["training_layout"])] = int(score["step"])
     return out
-
-
-def _pm(mean: float, se: float, digits: int, sign: str = "") -> str:
-    return f"{mean:{sign}.{digits}f}" + ("" if math.isnan(se) else f" ± {se:.{digits}f}")
 
 
 def main() -> None:
@@ -94,12 +85,12 @@ def main() -> None:
             c = cells.get((experiment, room))
             if c is None:
                 continue
-            (b, bse), (d, dse) = mean_se(c["boxes"]), mean_se(c["distance"])
-            odometry = _pm(*mean_se(c["odometry"]), 0) if c.get("odometry") else "-"
+            (b, bse), (d, dse) = mean_se(c["boxes"].values()), mean_se(c["distance"].values())
+            odometry = plus_minus(*mean_se(c["odometry"].values()), 0) if c.get("odometry") else "-"
             paper = PAPER[experiment][room]
             print(
-                f"| {LABELS[experiment]} | {ENV_TITLES[room]} | {len(c['boxes'])} | {_pm(b, bse, 2)} | "
-                f"{paper[0]:.2f} | {_pm(d, dse, 0)} | {paper[2]} | {d / paper[2]:.2f} | {odometry} |"
+                f"| {LABELS[experiment]} | {ENV_TITLES[room]} | {len(c['boxes'])} | {plus_minus(b, bse, 2)} | "
+                f"{paper[0]:.2f} | {plus_minus(d, dse, 0)} | {paper[2]} | {d / paper[2]:.2f} | {odometry} |"
             )
     print("\n## Against HeRD: row minus HeRD ± the two rows' training-seed errors (paper's difference)\n")
     print("| row | room | seeds row / HeRD | boxes | paper | distance (m) | paper | boxes, distance inside 2 SE |")
@@ -113,7 +104,7 @@ def main() -> None:
                 continue
             diffs, inside = [], []
             for metric in ("boxes", "distance"):
-                (ma, sa), (mh, sh) = mean_se(a[metric]), mean_se(h[metric])
+                (ma, sa), (mh, sh) = mean_se(a[metric].values()), mean_se(h[metric].values())
                 se = math.sqrt(sa**2 + sh**2)
                 diffs.append((ma - mh, se))
                 inside.append("?" if math.isnan(se) else ("yes" if abs(ma - mh) < 2 * se else "no"))
@@ -121,7 +112,8 @@ def main() -> None:
             (db, sb), (dd, sd) = diffs
             print(
                 f"| {LABELS[experiment]} | {ENV_TITLES[room]} | {len(a['boxes'])} / {len(h['boxes'])} | "
-                f"{_pm(db, sb, 2, '+')} | {pa[0] - ph[0]:+.2f} | {_pm(dd, sd, 0, '+')} | {pa[2] - ph[2]:+.0f} | "
+                f"{plus_minus(db, sb, 2, '+')} | {pa[0] - ph[0]:+.2f} | "
+                f"{plus_minus(dd, sd, 0, '+')} | {pa[2] - ph[2]:+.0f} | "
                 f"{', '.join(inside)} |"
             )
     print("\n(`?`: a row with one training seed has no spread to compare against.)")
