@@ -17,6 +17,7 @@ class RandomGoalPolicy(TensorDictModuleBase):
 
     in_keys = ["observation"]
     out_keys = ["action"]
+    env_low_level = "spfa"  # it writes no path: the shortest path drives to its goal in any run's env
 
     def __init__(self, seed: int = 0) -> None:
         super().__init__()

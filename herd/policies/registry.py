@@ -203,7 +203,7 @@ register_policy(
     PolicyType(
         "spatial_q",
         ("qnet",),
-        lambda parts, config, seed: make_qvalue_actor(parts["qnet"]),
+        lambda parts, config, seed: _spatial_q(parts["qnet"]),
         "greedy spatial Q actor over the 96x96 action map, shortest-path low level (SAM, no_diffusion)",
     )
 )
@@ -224,6 +224,16 @@ register_policy(
         "a uniformly random pixel each step (the random-goal baseline)",
     )
 )
+
+
+def _spatial_q(net: nn.Module) -> TensorDictModuleBase:
+    """The Q actor alone writes no path, so it drives by shortest path (spfa) even from a HeRD run's config.
+
+    Set on this instance only: HeRD, q_diffusion and RRT* build their own actor and give the paths themselves.
+    """
+    actor = make_qvalue_actor(net)
+    actor.env_low_level = "spfa"
+    return actor
 
 
 def _greedy() -> TensorDictModuleBase:

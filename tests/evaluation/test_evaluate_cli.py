@@ -250,3 +250,19 @@ def test_set_of_a_policy_option_reaches_the_policy_not_only_the_env():
     plan = prepare(shipped, episodes=1, out_dir=Path("unused"), overrides={"diffusion.sampler": "ddpm"})
     assert plan.config["diffusion"]["sampler"] == "ddpm"
     assert samplers(plan) == ["ddpm"]
+
+
+def test_policies_that_write_no_path_drive_by_shortest_path_in_a_herd_run(tmp_path):
+    """The quickstart's `--baseline random` on a HeRD checkpoint (env.low_level=herd) once failed at the first
+    step that pushed no box, after HeRD's episodes had run: random goals and a Q-network alone write no path."""
+    from herd.evaluate import prepare
+    from herd.evaluation.episodes import run_episodes
+    from herd.policies.binding import required_low_level
+
+    shipped = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+    plan = prepare(shipped, episodes=1, out_dir=tmp_path, baselines=("random",), policy_type="spatial_q")
+    assert plan.config["env"]["low_level"] == "herd"
+    assert {name: required_low_level(p) for name, p in plan.policies.items()} == {"dqn": "spfa", "random": "spfa"}
+    config = {**plan.config, "env": {**plan.config["env"], "inactivity_cutoff": 2}}
+    rows = run_episodes(plan.policies["random"], OmegaConf.create(config), "small_empty", 1, 1, tmp_path, 0, "random")
+    assert rows[0]["steps"] >= 2
