@@ -13,13 +13,9 @@ import statistics
 import sys
 from pathlib import Path
 
+from herd.evaluation.seed_spread import mean_se
+
 MODES = ("sync", "overlap")
-
-
-def mean_se(xs: list[float]) -> tuple[float, float]:
-    """Mean and standard error over training seeds (nan with one seed)."""
-    se = statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan")
-    return statistics.mean(xs), se
 
 
 def load(root: Path) -> dict[tuple[str, int, int], tuple[float, float, int]]:
