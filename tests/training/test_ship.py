@@ -10,7 +10,7 @@ from herd.io.ship import SHIPPED_KEYS, main, slim
 from herd.policies.registry import load_component
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = ROOT / "experiments" / "tables_lite" / "runs" / "sam_small_empty_seed0" / "checkpoints" / "best"
+SHIPPED = ROOT / "experiments" / "tables_60k" / "runs" / "sam_small_columns_seed0" / "checkpoints" / "best"
 
 
 def _full_checkpoint(tmp_path: Path) -> Path:
