@@ -8,7 +8,8 @@ layouts (one seeded stream per layout, reference protocol). Results go to one fo
 `<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `--out`. Results already
 there are never replaced unless `--overwrite` is given: the default folder is then kept and the results
 go to a new one beside it (`step_XXXXXXXX-2`, said before the episodes), so evaluating a shipped
-checkpoint leaves its committed results as they are; an `--out` that holds results is refused.
+checkpoint leaves its committed results as they are; an `--out` that holds results is refused. An
+evaluation that fails or is stopped part-way leaves the episodes it played in `episodes.partial.csv`.
 """
 
 # The command line only (the docstring above is its --help); the evaluation is herd.evaluation.plan.

@@ -13,8 +13,10 @@ already holds results is refused unless `overwrite` is given.
 from __future__ import annotations
 
 import contextlib
+import csv
 import json
 import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,7 +31,8 @@ from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, polic
 from herd.world.config import WorldConfig
 
 BASELINES = tuple(name for name, spec in POLICY_TYPES.items() if not spec.components)  # need no training
-RESULTS = ("episodes.csv", "summary.json", "table.md", "videos")  # what write_results and the GIFs leave
+RESULTS = ("episodes.csv", "summary.json", "table.md", "videos", "episodes.partial.csv")  # what a run leaves
+PARTIAL = "episodes.partial.csv"  # the episodes played before an evaluation failed or was stopped
 PROTOCOL_SEED = 1  # reference §12: the evaluation stream seed whose results take the plain folder name
 
 
@@ -82,6 +85,26 @@ def checkpoint_label(name: str) -> str:
     return "dqn" if name == "spatial_q" else name
 
 
+@contextlib.contextmanager
+def _keep_played(rows: list[dict[str, Any]], out_dir: Path):
+    """On any failure or Ctrl-C mid-evaluation, the episodes already played go to episodes.partial.csv.
+
+    Why: one policy's error (or a stop) once lost every episode the policies before it had played. The
+    folder then counts as interrupted (no summary.json), so running the command again replaces the file.
+    """
+    try:
+        yield
+    except BaseException:
+        if rows:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            with open(out_dir / PARTIAL, "w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+                writer.writeheader()
+                writer.writerows(rows)
+            print(f"evaluation stopped: the {len(rows)} episodes played are in {out_dir / PARTIAL}", file=sys.stderr)
+        raise
+
+
 def held_results(out_dir: Path) -> list[str]:
     """The result files (and the videos folder) already in `out_dir`."""
     return [name for name in RESULTS if (out_dir / name).exists()]
@@ -112,8 +135,11 @@ class Evaluation:
                 shutil.rmtree(path) if path.is_dir() else path.unlink()
         env_cfg = OmegaConf.create(self.config)
         total = len(self.policies) * len(self.layouts) * self.episodes
-        rows = []
-        with ProgressBar(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar:
+        rows: list[dict[str, Any]] = []
+        with (
+            ProgressBar(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar,
+            _keep_played(rows, self.out_dir),
+        ):
             for name, policy in self.policies.items():
                 for layout in self.layouts:
                     bar.set_postfix(policy=name, layout=layout)
@@ -130,6 +156,7 @@ class Evaluation:
                         video_logger=logger,
                         video_step=step,
                     )
+        (self.out_dir / PARTIAL).unlink(missing_ok=True)
         return write_results(rows, self.out_dir)
 
     def written(self) -> str:

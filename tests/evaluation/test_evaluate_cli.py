@@ -199,6 +199,29 @@ def test_an_evaluation_killed_before_its_results_is_run_again(run, capsys):
     assert (run / "eval" / "step_00000020" / "summary.json").read_text() == before
 
 
+def test_a_failing_policy_keeps_the_episodes_played_before_it(run, capsys, monkeypatch):
+    """One policy's error once lost every episode the policies before it had played (the quickstart's
+    `--baseline random` on a HeRD run failed after HeRD's episodes); a rerun then replaces the partial file."""
+    played = herd.evaluation.plan.run_episodes
+
+    def random_fails(policy, *args, **kwargs):
+        if args[-1] == "random":  # the policy's name
+            raise ValueError("a path was needed")
+        return played(policy, *args, **kwargs)
+
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", random_fails)
+    out = run / "eval" / "step_00000020"
+    with pytest.raises(ValueError, match="a path was needed"):
+        main([str(run), "--baseline", "random", "--videos", "0"])
+    assert "the 1 episodes played are in" in capsys.readouterr().err
+    rows = (out / "episodes.partial.csv").read_text().splitlines()
+    assert len(rows) == 2 and rows[1].startswith("dqn,small_empty,0,")
+    assert not (out / "summary.json").exists()
+    monkeypatch.setattr(herd.evaluation.plan, "run_episodes", played)
+    main([str(run), "--baseline", "random", "--videos", "0"])  # interrupted: run again into the same folder
+    assert (out / "summary.json").is_file() and not (out / "episodes.partial.csv").exists()
+
+
 def test_another_evaluation_seed_gets_its_own_folder(tmp_path):
     from herd.evaluate import default_out_dir
 
