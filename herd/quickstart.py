@@ -6,9 +6,9 @@ Six stages, with the lite networks, short schedules and one small room (small_em
   3. train the diffusion low level on them;
   4. fine-tune HeRD from the SAM Q-network: max-box progress, step-distance penalty, the diffusion low
      level in the loop;
-  5. evaluate those two and the shipped full-schedule checkpoints (herd.evaluation.shipped: SAM, and HeRD
-     fine-tuned from it with the shipped diffusion low level; copied to OUT/shipped first, as nothing may
-     write into experiments/) on the same seeded rooms;
+  5. evaluate those two and the shipped full-schedule checkpoints (herd.evaluation.shipped: SAM trained in
+     small_empty and the paper's generalized HeRD trained in large rooms, both on the reference's schedule;
+     copied to OUT/shipped first, as nothing may write into experiments/) on the same seeded rooms;
   6. write one Table I: the quick rows, the shipped rows, the paper's numbers beside each; a GIF of each
      policy's first episode and a side-by-side GIF (SAM | HeRD) of the shipped pair on one room.
 Each stage lives in its own folder under --out; running again resumes a stage that was stopped and skips
@@ -220,8 +220,8 @@ def next_steps(out: Path) -> list[str]:
     return [
         f"# HeRD on the paper's schedule (60k steps on large rooms; hours on a CPU), the {kind} diffusion low level:",
         f"python -m herd.train +experiment=herd policy.checkpoints.diffusion={runs}/diffusion/checkpoints/best",
-        f"# evaluate a checkpoint (the {kind} HeRD) on 20 seeded rooms, beside random goals:",
-        f"python -m herd.evaluate {herd} --episodes 20 --baseline random --out {out}/eval_herd",
+        f"# evaluate a checkpoint (the {kind} HeRD) on 20 seeded small_empty rooms, beside random goals:",
+        f"python -m herd.evaluate {herd} --layout small_empty --episodes 20 --baseline random --out {out}/eval_herd",
         "# a sweep, SAM on two rooms x two training seeds (hydra/launcher=joblib: side by side), and its table:",
         "python -m herd.train -m +experiment=sam env=small_empty,small_columns seed=0,1 run.threads=1"
         " && python -m herd.tables runs/sam/* --out results/tables",

@@ -3,7 +3,7 @@
 Why a copy: an evaluation writes beside the checkpoint it reads (`<run>/eval/...`), and nothing may write
 into `experiments/`. Each checkpoint becomes a run folder `DEST/<name>/checkpoints/best` that herd.tables
 reads like any other; a path in a copied config that names another shipped checkpoint (HeRD's diffusion
-low level, the SAM network it was fine-tuned from) is rewritten to that one's copy, so the copies need
+low level) is rewritten to that one's copy, so the copies need
 nothing of the repository once made. A copy whose source has changed since is made again (and its
 evaluations dropped); an unchanged one is kept.
 """
@@ -35,17 +35,18 @@ class Shipped:
 
 SAM = Shipped(
     "sam",
-    "experiments/sam_small_empty/seed0/checkpoint_best",
-    "SAM (shipped, best of 46k steps)",
-    "SAM: the best checkpoint (by periodic evaluation) of a 46k-step run, training seed 0 "
-    "(experiments/sam_small_empty/)",
+    "experiments/tables_60k/runs/sam_small_empty_seed0/checkpoints/best",
+    "SAM (shipped, lite-60k)",
+    "SAM: trained in small_empty on the reference's schedule (lite-60k, stopped at 58k steps), training seed 0 "
+    "(experiments/tables_60k/)",
 )
 HERD = Shipped(
     "herd",
-    "experiments/herd_small_empty/herd/checkpoints/best",
-    "HeRD (shipped, SAM + 8k steps fine-tuning)",
-    "HeRD: that SAM network fine-tuned for 8,000 steps with HeRD's reward and the shipped diffusion low "
-    "level in the loop (experiments/herd_small_empty/)",
+    "experiments/tables_60k/runs/herd_seed0/checkpoints/best",
+    "HeRD (shipped, lite-60k, trained in large rooms)",
+    "HeRD: the paper's generalized policy, trained on random LargeColumns/LargeDivider rooms on the reference's "
+    "schedule (lite-60k) with the shipped diffusion low level in the loop, training seed 0; small_empty is a "
+    "room it never saw (experiments/tables_60k/)",
 )
 DIFFUSION = Shipped(
     "diffusion",

@@ -21,10 +21,10 @@ def test_the_copies_point_at_each_other_not_at_experiments(tmp_path):
         assert {p.name for p in best.iterdir()} == set(shipped.FILES), name
     herd = json.loads((shipped.checkpoint_folder(runs["herd"]) / "config.json").read_text())
     assert herd["policy"]["checkpoints"]["diffusion"] == str(shipped.checkpoint_folder(runs["diffusion"]).resolve())
-    assert herd["trainer"]["init_qnet"] == str(shipped.checkpoint_folder(runs["sam"]).resolve())
+    assert herd["trainer"]["init_qnet"] == ""  # trained from scratch in large rooms, as the paper's HeRD
     for run_dir in runs.values():
         assert "experiments/" not in (shipped.checkpoint_folder(run_dir) / "config.json").read_text()
-    assert "best at step 30,199" in shipped.footnote(runs) and "best at step 6,063" in shipped.footnote(runs)
+    assert "best at step 30,024" in shipped.footnote(runs) and "best at step 40,165" in shipped.footnote(runs)
 
 
 def fake_repo(root, payload: bytes):

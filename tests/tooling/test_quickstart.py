@@ -15,7 +15,7 @@ from herd import quickstart
 from herd.evaluation import shipped
 
 CMD = [sys.executable, "-m", "herd.quickstart", "--scale", "0.01", "--episodes", "1", "--no-progress"]
-SHIPPED_ROWS = ("| SAM (shipped, best of 46k steps) | SmallEmpty |", "| HeRD (shipped, SAM + 8k steps fine-tuning) |")
+SHIPPED_ROWS = ("| SAM (shipped, lite-60k) | SmallEmpty |", "| HeRD (shipped, lite-60k, trained in large rooms) |")
 
 
 @pytest.mark.slow
