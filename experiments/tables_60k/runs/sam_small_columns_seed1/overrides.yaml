@@ -1,0 +1,13 @@
+- +experiment=sam
+- env=small_columns
+- seed=1
+- trainer.total_steps=60000
+- run.eval_every=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=58
+- run.collector=sync
+- run.compile=true
