@@ -31,8 +31,8 @@ from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, polic
 from herd.world.config import WorldConfig
 
 BASELINES = tuple(name for name, spec in POLICY_TYPES.items() if not spec.components)  # need no training
-RESULTS = ("episodes.csv", "summary.json", "table.md", "videos", "episodes.partial.csv")  # what a run leaves
 PARTIAL = "episodes.partial.csv"  # the episodes played before an evaluation failed or was stopped
+RESULTS = ("episodes.csv", "summary.json", "table.md", "videos", PARTIAL)  # what an evaluation leaves
 PROTOCOL_SEED = 1  # reference §12: the evaluation stream seed whose results take the plain folder name
 
 

@@ -3,9 +3,8 @@
 Why a copy: an evaluation writes beside the checkpoint it reads (`<run>/eval/...`), and nothing may write
 into `experiments/`. Each checkpoint becomes a run folder `DEST/<name>/checkpoints/best` that herd.tables
 reads like any other; a path in a copied config that names another shipped checkpoint (HeRD's diffusion
-low level) is rewritten to that one's copy, so the copies need
-nothing of the repository once made. A copy whose source has changed since is made again (and its
-evaluations dropped); an unchanged one is kept.
+low level) is rewritten to that one's copy, so the copies need nothing of the repository once made. A
+copy whose source has changed since is made again (and its evaluations dropped); an unchanged one is kept.
 """
 
 from __future__ import annotations
