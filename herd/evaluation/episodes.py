@@ -205,13 +205,18 @@ def _metres(value: float | None) -> str:
     return "-" if value is None else f"{value:.1f}"
 
 
-def write_results(rows: Sequence[dict[str, Any]], out_dir: Path) -> dict:
-    """episodes.csv (one row per episode) and summary.json; returns the summary."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with open(out_dir / "episodes.csv", "w", newline="") as f:
+def write_episodes(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """One CSV row per episode (the columns of the first), its folder made if needed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+
+
+def write_results(rows: Sequence[dict[str, Any]], out_dir: Path) -> dict:
+    """episodes.csv (one row per episode) and summary.json; returns the summary."""
+    write_episodes(rows, out_dir / "episodes.csv")
     summary = summarise(rows)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     (out_dir / "table.md").write_text(table(summary) + "\n")

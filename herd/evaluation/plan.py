@@ -13,7 +13,6 @@ already holds results is refused unless `overwrite` is given.
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import shutil
 import sys
@@ -24,7 +23,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from herd.envs import LAYOUTS, resolve_env_config
-from herd.evaluation.episodes import Policy, run_episodes, write_results
+from herd.evaluation.episodes import Policy, run_episodes, write_episodes, write_results
 from herd.io.checkpoint import resolve_checkpoint
 from herd.io.progress import ProgressBar
 from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, policy_type_of
@@ -96,11 +95,7 @@ def _keep_played(rows: list[dict[str, Any]], out_dir: Path):
         yield
     except BaseException:
         if rows:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            with open(out_dir / PARTIAL, "w", newline="") as f:
-                writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-                writer.writeheader()
-                writer.writerows(rows)
+            write_episodes(rows, out_dir / PARTIAL)
             print(f"evaluation stopped: the {len(rows)} episodes played are in {out_dir / PARTIAL}", file=sys.stderr)
         raise
 

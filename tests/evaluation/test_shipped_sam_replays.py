@@ -20,9 +20,9 @@ RUNS = [
     if (run / "checkpoints" / "best" / "state.pt").exists()
 ]
 SAM_RUNS = [
-    pytest.param(run, marks=pytest.mark.slow, id=f"{run.parent.parent.name}/{run.name}")
-    if "_large_" in run.name
-    else pytest.param(run, id=f"{run.parent.parent.name}/{run.name}")
+    pytest.param(
+        run, marks=[pytest.mark.slow] if "_large_" in run.name else [], id=f"{run.parent.parent.name}/{run.name}"
+    )
     for run in RUNS
 ]
 
