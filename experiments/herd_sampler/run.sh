@@ -7,19 +7,12 @@
 #      eval.log_videos=false eval.episodes=0 run.max_wall_minutes=70 run.collector=overlap run.compile=true"
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C \
 #     policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best          # diffusion.sampler=ddpm
-# Then ship it and evaluate its best checkpoint on eval seeds 1 and 2, 20 episodes per room, side by side:
+# Then ship it and evaluate its best checkpoint on eval seeds 1 and 2, 20 episodes per room
+# (experiments/ship_and_evaluate.sh):
 #   bash experiments/herd_sampler/run.sh ddpm_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=experiments/herd_sampler
-for pair in "$@"; do
-  name=${pair%%=*}; src=${pair#*=}
-  bash experiments/ship_run.sh "$src" "$out/runs/$name" "$name"
-  for seed in 1 2; do  # herd.evaluate's default folders: eval/best_step_N and eval/best_step_N+eval.seed=2
-    OMP_NUM_THREADS=1 .venv/bin/python -m herd.evaluate "$out/runs/$name/checkpoints/best" --episodes 20 \
-      --seed "$seed" --videos 0 --threads 1 > "$out/runs/$name/eval_seed$seed.log" 2>&1 &
-  done
-  wait
-done
+bash experiments/ship_and_evaluate.sh "$out" "$@"
 .venv/bin/python experiments/herd_sampler/compare.py > "$out/results.md"
 cat "$out/results.md"
