@@ -49,6 +49,12 @@ RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
     ],
     "small_mixed lite-10k (seeds 0, 1)": [EXPERIMENTS / f"herd_learning/runs/herd_small_mixed_seed{s}" for s in (0, 1)],
 }
+SMALL_MIXED_60K = sorted((EXPERIMENTS / "training_room_60k" / "runs").glob("small_mixed_seed*"))
+if SMALL_MIXED_60K:  # the training-room test, once shipped (experiments/training_room_60k)
+    seeds = ", ".join(r.name.removeprefix("small_mixed_seed") for r in SMALL_MIXED_60K)
+    RUNS[f"HeRD trained in small_mixed, lite-60k (seed{'s' if len(SMALL_MIXED_60K) > 1 else ''} {seeds})"] = (
+        SMALL_MIXED_60K
+    )
 BIN = 5000  # env steps per near-goal bin
 
 

@@ -1,4 +1,4 @@
-"""The analyses committed beside the lite-60k tables (and the sampler comparison against them) are what
+"""The analyses committed beside the lite-60k tables (and the sampler and training-room comparisons) are what
 their scripts print from the committed CSVs now: a run shipped without regenerating them, or a script
 changed without its output, fails here."""
 
@@ -18,6 +18,7 @@ EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
         ("tables_60k/distance.py", "tables_60k/distance.md"),
         ("tables_60k/cross_eval.py", "tables_60k/cross_eval.md"),
         ("herd_sampler/compare.py", "herd_sampler/results.md"),
+        ("training_room_60k/compare.py", "training_room_60k/results.md"),
     ],
 )
 def test_a_committed_analysis_regenerates_byte_for_byte(script, output):
