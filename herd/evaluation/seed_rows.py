@@ -95,7 +95,7 @@ def difference_lines(
     values: Mapping[str, Mapping[str, SeedValues]], row: str, base: str, columns: Sequence[str] = COLUMNS[:3]
 ) -> list[str]:
     """Markdown table of `row` − `base` per room, ± sqrt(se_row² + se_base²) over training seeds; a
-    difference under twice that is marked as inside the seeds' spread (nothing marked with one seed each)."""
+    difference under twice that is marked as inside the seeds' spread (nothing is marked where a row has one seed)."""
     lines = ["| room | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
     for room in ENVIRONMENTS:
         cells = []
