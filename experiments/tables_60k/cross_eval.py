@@ -5,8 +5,9 @@
 
 One row per evaluation and room, from herd.evaluate's episodes.csv: boxes, the reference's chord distance,
 odometry, steps, metres (chord) per step, and the shares of steps that collide (the -0.25 collision term),
-stall (under 5 cm) or aim inside the 0.6 m arrival radius. The same Q-network chooses every goal; only the
-path to it changes, so a difference between rows is the low level's.
+stall (under 5 cm) or aim inside the 0.6 m arrival radius. In the HeRD rows the same Q-network chooses every
+goal; only the path to it changes, so a difference between those rows is the low level's. The last rows
+put only diffusion seed 0's Q-network under its own routing and under HeRD's.
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ EVALS = (  # (row, folder under HERE, what changes)
     ("only diffusion", "cross_eval/only_diffusion", "`--policy-type q_diffusion`: a diffusion path for every goal"),
     ("shortest path", "cross_eval/shortest_path", "`--policy-type spatial_q --set env.low_level=spfa`: SAM's"),
     ("SAM (its own Q)", "cross_eval/sam_small_empty_seed0", "sam_small_empty seed 0's best (SmallEmpty)"),
+    ("only diffusion's Q, as trained", "runs/only_diffusion_seed0/eval/best_step_00050025", "its own routing"),
+    ("only diffusion's Q, HeRD's routing", "cross_eval/only_diffusion_q_herd_small", "`--policy-type herd`"),
+    ("only diffusion's Q, HeRD's routing", "cross_eval/only_diffusion_q_herd_large", "the same, large rooms"),
 )
 ROOMS = ("small_empty", "small_columns", "large_columns", "large_divider")
 
