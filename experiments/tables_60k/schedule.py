@@ -25,6 +25,12 @@ ROWS_60K = {"herd": "HeRD", "cumulative_progress": "cumulative progress", "no_di
 ROWS_60K |= {"only_diffusion": "only diffusion", "no_step_penalty": "no step penalty"}  # trained on large_mixed
 
 
+def seeds_label(label: str, runs: list[Path], prefix: str) -> str:
+    """ "LABEL (seed 0)" or "LABEL (seeds 0, 1)", the seeds read from the run folders' names after `prefix`."""
+    seeds = ", ".join(r.name.removeprefix(prefix) for r in runs)
+    return f"{label} (seed{'s' if len(runs) > 1 else ''} {seeds})"
+
+
 def shipped_60k() -> dict[str, list[Path]]:
     """Label -> the lite-60k seeds of each row shipped so far (SAM's periodic evaluation is of its one room,
     not the four rooms' mean, so it is not drawn here)."""
@@ -32,8 +38,7 @@ def shipped_60k() -> dict[str, list[Path]]:
     for name, label in ROWS_60K.items():
         runs = sorted(HERE.glob(f"runs/{name}_seed*"))
         if runs:
-            seeds = ", ".join(r.name.removeprefix(f"{name}_seed") for r in runs)
-            out[f"{label} lite-60k, overlap (seed{'s' if len(runs) > 1 else ''} {seeds})"] = runs
+            out[seeds_label(f"{label} lite-60k, overlap", runs, f"{name}_seed")] = runs
     return out
 
 
@@ -51,10 +56,7 @@ RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
 }
 SMALL_MIXED_60K = sorted((EXPERIMENTS / "training_room_60k" / "runs").glob("small_mixed_seed*"))
 if SMALL_MIXED_60K:  # the training-room test, once shipped (experiments/training_room_60k)
-    seeds = ", ".join(r.name.removeprefix("small_mixed_seed") for r in SMALL_MIXED_60K)
-    RUNS[f"HeRD trained in small_mixed, lite-60k (seed{'s' if len(SMALL_MIXED_60K) > 1 else ''} {seeds})"] = (
-        SMALL_MIXED_60K
-    )
+    RUNS[seeds_label("HeRD trained in small_mixed, lite-60k", SMALL_MIXED_60K, "small_mixed_seed")] = SMALL_MIXED_60K
 BIN = 5000  # env steps per near-goal bin
 
 
