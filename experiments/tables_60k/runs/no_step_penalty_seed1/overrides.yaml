@@ -1,0 +1,14 @@
+- +experiment=no_step_penalty
+- seed=1
+- trainer.total_steps=60000
+- run.eval_every=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=62
+- run.collector=overlap
+- run.compile=true
+- policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best
+- diffusion.sampler=ddim
