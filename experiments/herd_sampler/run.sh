@@ -8,11 +8,8 @@
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd seed=0 $C \
 #     policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best          # diffusion.sampler=ddpm
 # Then ship it and evaluate its best checkpoint on eval seeds 1 and 2, 20 episodes per room
-# (experiments/ship_and_evaluate.sh):
+# (experiments/ship_and_evaluate.sh), then compare.py writes results.md:
 #   bash experiments/herd_sampler/run.sh ddpm_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-out=experiments/herd_sampler
-bash experiments/ship_and_evaluate.sh "$out" "$@"
-.venv/bin/python experiments/herd_sampler/compare.py > "$out/results.md"
-cat "$out/results.md"
+exec bash experiments/ship_and_evaluate.sh experiments/herd_sampler "$@"

@@ -12,10 +12,9 @@ experiments/tables_60k/runs/herd_seed*, the small_mixed rows runs/small_mixed_se
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from herd.evaluation.seed_rows import difference_lines, intro_lines, read_rows, run_lines, table_lines
+from herd.evaluation.seed_rows import difference_lines, intro_lines, read_rows, run_lines, schedule_lines, table_lines
 
 HERE = Path(__file__).resolve().parent
 LARGE = "HeRD, trained in large_mixed (tables_60k)"
@@ -26,26 +25,12 @@ ROWS = {
 }
 
 
-def schedule_lines() -> list[str]:
-    """How far each run trained and where its best checkpoint is (a wall limit may have cut a run short)."""
-    lines = []
-    for label, runs in ROWS.items():
-        for run in runs:
-            reached = json.loads((run / "wall_clock.json").read_text())
-            best = json.loads((run / "checkpoints" / "best" / "score.json").read_text())
-            lines.append(
-                f"- {label}: `{run.name}` trained to step {reached['env_steps']:,} in {reached['wall_minutes']} min;"
-                f" best checkpoint at {int(best['step']):,}"
-            )
-    return lines
-
-
 def main() -> None:
     values = read_rows(ROWS)
     print("# HeRD's training room: the reference's as committed (small_mixed) against the paper's (large_mixed)\n")
     print("\n".join(intro_lines("python experiments/training_room_60k/compare.py")))
     print("\n".join(run_lines(values)))
-    print("\n".join(schedule_lines()))
+    print("\n".join(schedule_lines(ROWS)))
     print()
     print("\n".join(table_lines(values)))
     print("\n## small_mixed − large_mixed (± both rows' training-seed errors combined)\n")

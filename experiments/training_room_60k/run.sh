@@ -8,11 +8,8 @@
 #   D="policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"
 #   OMP_NUM_THREADS=1 python -m herd.train +experiment=herd env=small_mixed seed=0 $C $D   # again to resume
 # Then ship it and evaluate its best checkpoint in the paper's four rooms on eval seeds 1 and 2, 20 episodes
-# each (experiments/ship_and_evaluate.sh):
+# each (experiments/ship_and_evaluate.sh), then compare.py writes results.md:
 #   bash experiments/training_room_60k/run.sh small_mixed_seed0=runs/herd/<its folder> [NAME=RUN_DIR ...]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-out=experiments/training_room_60k
-bash experiments/ship_and_evaluate.sh "$out" "$@"
-.venv/bin/python experiments/training_room_60k/compare.py > "$out/results.md"
-cat "$out/results.md"
+exec bash experiments/ship_and_evaluate.sh experiments/training_room_60k "$@"

@@ -1,8 +1,9 @@
 """Rows of shipped runs compared seed by seed: each training seed's best checkpoint over its evaluations.
 
-Issue 20's side experiments (the sampler, the training room) each set a few runs beside the lite-60k HeRD
-rows. Both read the runs the same way, from the `episodes.csv` files that herd.evaluate left in each
-run's `eval/best_step_*` folders (eval seeds 1 and 2, 20 episodes each), so the reading lives here once.
+Issue 20's side experiments (the sampler, the training room, the Q-network's width) each set a few runs
+beside the lite-60k HeRD rows. All read the runs the same way, from the `episodes.csv` files that
+herd.evaluate left in each run's `eval/best_step_*` folders (eval seeds 1 and 2, 20 episodes each), so the
+reading lives here once.
 """
 
 from __future__ import annotations
@@ -20,7 +21,17 @@ from herd.evaluation.step_ratios import step_ratios
 
 COLUMNS = ("boxes", "distance", "odometry", "steps per box", "m per step")
 DIGITS = {"boxes": 2, "m per step": 2}  # the rest at one decimal
-SeedValues = dict[str, dict[str, float | str | int]]  # room -> column (and "sampler", "episodes") -> value
+SeedValues = dict[str, dict[str, float | str | int]]  # room -> column (and "sampler", "qnet", "episodes") -> value
+
+
+def qnet_label(qnet: Mapping) -> str:
+    """A config's Q-network in a few words: its preset, and for `lite` the widths and blocks per level."""
+    kwargs = qnet.get("kwargs") or {}
+    if qnet["name"] != "lite" or "widths" not in kwargs:
+        return str(qnet["name"])
+    widths = "/".join(str(w) for w in kwargs["widths"])
+    blocks = "/".join(str(b) for b in kwargs.get("blocks", ()))
+    return f"lite {widths}" + (f" ({blocks} blocks)" if blocks else "")
 
 
 def seed_values(run: Path) -> SeedValues:
@@ -44,6 +55,7 @@ def seed_values(run: Path) -> SeedValues:
             "steps per box": ratios["steps per box"],
             "m per step": ratios["m per step"],
             "sampler": config["diffusion"]["sampler"],
+            "qnet": qnet_label(config["qnet"]),
             "episodes": len(rows),
         }
     return out
@@ -66,13 +78,29 @@ def intro_lines(command: str) -> list[str]:
 
 
 def run_lines(values: Mapping[str, Mapping[str, SeedValues]]) -> list[str]:
-    """One markdown bullet per run: its row, folder, sampler and episodes per room (what was read)."""
+    """One markdown bullet per run: its row, folder, sampler, Q-network and episodes per room (what was read)."""
     lines = []
     for label, runs in values.items():
         for run, rooms in runs.items():
             samplers = ", ".join(sorted({str(v["sampler"]) for v in rooms.values()}))
+            qnets = ", ".join(sorted({str(v["qnet"]) for v in rooms.values()}))
             episodes = sorted({int(v["episodes"]) for v in rooms.values()})
-            lines.append(f"- {label}: `{run}`, sampler {samplers}, {episodes} episodes per room")
+            lines.append(f"- {label}: `{run}`, sampler {samplers}, Q-network {qnets}, {episodes} episodes per room")
+    return lines
+
+
+def schedule_lines(rows: Mapping[str, Sequence[Path]]) -> list[str]:
+    """One markdown bullet per run: how far it trained and where its best checkpoint is (a wall limit may have
+    cut it short), from the wall_clock.json and score.json that experiments/ship_run.sh leaves."""
+    lines = []
+    for label, runs in rows.items():
+        for run in runs:
+            reached = json.loads((Path(run) / "wall_clock.json").read_text())
+            best = json.loads((Path(run) / "checkpoints" / "best" / "score.json").read_text())
+            lines.append(
+                f"- {label}: `{Path(run).name}` trained to step {reached['env_steps']:,} in {reached['wall_minutes']}"
+                f" min; best checkpoint at {int(best['step']):,}"
+            )
     return lines
 
 

@@ -6,16 +6,29 @@ from pathlib import Path
 
 import pytest
 
-from herd.evaluation.seed_rows import difference_lines, read_rows, seed_values, table_lines
+from herd.evaluation.seed_rows import (
+    difference_lines,
+    qnet_label,
+    read_rows,
+    run_lines,
+    schedule_lines,
+    seed_values,
+    table_lines,
+)
 
 FIELDS = ("layout", "boxes", "steps", "distance", "odometry", "stall_steps", "near_goal_steps", "reward_collision")
 
 
-def fake_run(root: Path, name: str, distances: dict[str, list[float]], sampler: str = "ddim") -> Path:
+LITE = {"name": "lite", "kwargs": {"stem": 4, "widths": [16, 32, 64], "blocks": [0, 1, 1], "head": "shuffle"}}
+
+
+def fake_run(
+    root: Path, name: str, distances: dict[str, list[float]], sampler: str = "ddim", qnet: dict = LITE
+) -> Path:
     """A shipped run folder with a best checkpoint's config and one evaluation of episodes per room."""
     run = root / name
     (run / "checkpoints" / "best").mkdir(parents=True)
-    config = {"reward": {"collision": -0.25}, "diffusion": {"sampler": sampler}}
+    config = {"reward": {"collision": -0.25}, "diffusion": {"sampler": sampler}, "qnet": qnet}
     (run / "checkpoints" / "best" / "config.json").write_text(json.dumps(config))
     (run / "eval" / "best_step_00001000").mkdir(parents=True)
     with open(run / "eval" / "best_step_00001000" / "episodes.csv", "w", newline="") as f:
@@ -67,3 +80,23 @@ def test_differences_carry_both_rows_seed_errors_and_say_when_inside_the_spread(
     table = table_lines(values)
     assert "| SmallEmpty | far | 2 | 10.00 ± 0.00 | 105.0 ± 5.0 |" in "\n".join(table)
     assert "| SmallEmpty | the paper's HeRD | | 10.00 | 115 | | | |" in table
+
+
+def test_each_run_names_its_q_network_so_a_wider_one_is_told_apart(tmp_path):
+    wide = {"name": "lite", "kwargs": {"stem": 4, "widths": [32, 64, 64], "blocks": [1, 1, 1]}}
+    assert qnet_label(LITE) == "lite 16/32/64 (0/1/1 blocks)"
+    assert qnet_label({"name": "paper", "kwargs": {}}) == "paper"
+    runs = {"default": [fake_run(tmp_path, "a", {"small_empty": [1.0]})]}
+    runs["wide"] = [fake_run(tmp_path, "b", {"small_empty": [1.0]}, qnet=wide)]
+    lines = run_lines(read_rows(runs))
+    assert lines[0] == "- default: `a`, sampler ddim, Q-network lite 16/32/64 (0/1/1 blocks), [1] episodes per room"
+    assert "Q-network lite 32/64/64 (1/1/1 blocks)" in lines[1]
+
+
+def test_schedule_lines_say_how_far_a_run_trained_and_where_its_best_checkpoint_is(tmp_path):
+    run = fake_run(tmp_path, "wide_seed0", {"small_empty": [1.0]})
+    (run / "wall_clock.json").write_text(json.dumps({"run": "wide_seed0", "env_steps": 44213, "wall_minutes": 88}))
+    (run / "checkpoints" / "best" / "score.json").write_text(json.dumps({"step": 40102.0, "score": 14.9}))
+    assert schedule_lines({"wide": [run]}) == [
+        "- wide: `wide_seed0` trained to step 44,213 in 88 min; best checkpoint at 40,102"
+    ]
