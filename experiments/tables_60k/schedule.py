@@ -54,9 +54,14 @@ RUNS = {  # label -> shipped run folders (logs/ as herd.train writes them)
     ],
     "small_mixed lite-10k (seeds 0, 1)": [EXPERIMENTS / f"herd_learning/runs/herd_small_mixed_seed{s}" for s in (0, 1)],
 }
-SMALL_MIXED_60K = sorted((EXPERIMENTS / "training_room_60k" / "runs").glob("small_mixed_seed*"))
-if SMALL_MIXED_60K:  # the training-room test, once shipped (experiments/training_room_60k)
-    RUNS[seeds_label("HeRD trained in small_mixed, lite-60k", SMALL_MIXED_60K, "small_mixed_seed")] = SMALL_MIXED_60K
+SIDE_60K = {  # label -> (experiment folder, run prefix) of the lite-60k HeRD variants shipped beside the rows
+    "HeRD trained in small_mixed, lite-60k": ("training_room_60k", "small_mixed_seed"),
+    "HeRD with the wide Q-network (32/64/64), lite-60k": ("qnet_width_60k", "wide_seed"),
+}
+for side_label, (side_folder, side_prefix) in SIDE_60K.items():
+    side_runs = sorted((EXPERIMENTS / side_folder / "runs").glob(f"{side_prefix}*"))
+    if side_runs:
+        RUNS[seeds_label(side_label, side_runs, side_prefix)] = side_runs
 BIN = 5000  # env steps per near-goal bin
 
 

@@ -1,0 +1,16 @@
+- +experiment=herd
+- seed=0
+- trainer.total_steps=60000
+- run.eval_every=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=92
+- run.collector=overlap
+- run.compile=true
+- policy.checkpoints.diffusion=experiments/diffusion_paths/checkpoint_best
+- diffusion.sampler=ddim
+- qnet.kwargs.widths=[32,64,64]
+- qnet.kwargs.blocks=[1,1,1]
