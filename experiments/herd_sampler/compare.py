@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from herd.evaluation.seed_rows import intro_lines, read_rows, run_lines, table_lines
+from herd.evaluation.seed_rows import comparison_report
 
 HERE = Path(__file__).resolve().parent
 ROWS = {  # row -> its run folders
@@ -22,12 +22,9 @@ ROWS = {  # row -> its run folders
 
 
 def main() -> None:
-    values = read_rows(ROWS)
-    print("# HeRD's sampler, trained: DDPM-15 (the reference code's) against DDIM-15 (the paper's text)\n")
-    print("\n".join(intro_lines("python experiments/herd_sampler/compare.py")))
-    print("\n".join(run_lines(values)))
-    print()
-    print("\n".join(table_lines(values)))
+    title = "HeRD's sampler, trained: DDPM-15 (the reference code's) against DDIM-15 (the paper's text)"
+    command = "python experiments/herd_sampler/compare.py"
+    print(comparison_report(title, command, ROWS, schedule=False), end="")
 
 
 if __name__ == "__main__":

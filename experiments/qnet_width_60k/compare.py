@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from herd.evaluation.seed_rows import difference_lines, intro_lines, read_rows, run_lines, schedule_lines, table_lines
+from herd.evaluation.seed_rows import comparison_report
 
 HERE = Path(__file__).resolve().parent
 DEFAULT = "HeRD, lite Q-network (tables_60k)"
@@ -25,15 +25,11 @@ ROWS = {
 
 
 def main() -> None:
-    values = read_rows(ROWS)
-    print("# HeRD's Q-network: wider (32/64/64, a block per level) against the lite default (16/32/64)\n")
-    print("\n".join(intro_lines("python experiments/qnet_width_60k/compare.py")))
-    print("\n".join(run_lines(values)))
-    print("\n".join(schedule_lines(ROWS)))
-    print()
-    print("\n".join(table_lines(values)))
-    print("\n## wide − lite (± both rows' training-seed errors combined)\n")
-    print("\n".join(difference_lines(values, WIDE, DEFAULT, ["boxes", "distance", "odometry", "steps per box"])))
+    title = "HeRD's Q-network: wider (32/64/64, a block per level) against the lite default (16/32/64)"
+    heading = "wide − lite (± both rows' training-seed errors combined)"
+    difference = (WIDE, DEFAULT, heading, ["boxes", "distance", "odometry", "steps per box"])
+    command = "python experiments/qnet_width_60k/compare.py"
+    print(comparison_report(title, command, ROWS, difference=difference), end="")
 
 
 if __name__ == "__main__":

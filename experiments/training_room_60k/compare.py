@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from herd.evaluation.seed_rows import difference_lines, intro_lines, read_rows, run_lines, schedule_lines, table_lines
+from herd.evaluation.seed_rows import COLUMNS, comparison_report
 
 HERE = Path(__file__).resolve().parent
 LARGE = "HeRD, trained in large_mixed (tables_60k)"
@@ -26,15 +26,11 @@ ROWS = {
 
 
 def main() -> None:
-    values = read_rows(ROWS)
-    print("# HeRD's training room: the reference's as committed (small_mixed) against the paper's (large_mixed)\n")
-    print("\n".join(intro_lines("python experiments/training_room_60k/compare.py")))
-    print("\n".join(run_lines(values)))
-    print("\n".join(schedule_lines(ROWS)))
-    print()
-    print("\n".join(table_lines(values)))
-    print("\n## small_mixed − large_mixed (± both rows' training-seed errors combined)\n")
-    print("\n".join(difference_lines(values, SMALL, LARGE)))
+    title = "HeRD's training room: the reference's as committed (small_mixed) against the paper's (large_mixed)"
+    heading = "small_mixed − large_mixed (± both rows' training-seed errors combined)"
+    difference = (SMALL, LARGE, heading, COLUMNS[:3])
+    command = "python experiments/training_room_60k/compare.py"
+    print(comparison_report(title, command, ROWS, difference=difference), end="")
 
 
 if __name__ == "__main__":

@@ -137,3 +137,22 @@ def difference_lines(
             cells.append(plus_minus(a - b, se, DIGITS.get(column, 1), sign="+") + inside)
         lines.append(f"| {ENV_TITLES[room]} | " + " | ".join(cells) + " |")
     return lines
+
+
+def comparison_report(
+    title: str,
+    command: str,
+    rows: Mapping[str, Sequence[Path]],
+    schedule: bool = True,
+    difference: tuple[str, str, str, Sequence[str]] | None = None,
+) -> str:
+    """A side experiment's whole results.md: its title, the method paragraph naming `command`, what was read
+    (and, with `schedule`, how far each run trained), the per-room table, and with `difference` =
+    (row, base, heading, columns) a section of row − base."""
+    values = read_rows(rows)
+    lines = [f"# {title}", "", *intro_lines(command), *run_lines(values)]
+    lines += [*(schedule_lines(rows) if schedule else []), "", *table_lines(values)]
+    if difference is not None:
+        row, base, heading, columns = difference
+        lines += ["", f"## {heading}", "", *difference_lines(values, row, base, columns)]
+    return "\n".join(lines) + "\n"

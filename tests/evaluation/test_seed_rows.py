@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from herd.evaluation.seed_rows import (
+    comparison_report,
     difference_lines,
     qnet_label,
     read_rows,
@@ -100,3 +101,27 @@ def test_schedule_lines_say_how_far_a_run_trained_and_where_its_best_checkpoint_
     assert schedule_lines({"wide": [run]}) == [
         "- wide: `wide_seed0` trained to step 44,213 in 88 min; best checkpoint at 40,102"
     ]
+
+
+def test_a_comparison_report_holds_what_was_read_the_table_and_the_difference_in_that_order(tmp_path):
+    rooms = ("small_empty", "small_columns", "large_columns", "large_divider")
+    rows = {"base": [fake_run(tmp_path / "a", "s0", {r: [200.0] for r in rooms})]}
+    rows["wide"] = [fake_run(tmp_path / "b", "w0", {r: [150.0] for r in rooms})]
+    for run in (*rows["base"], *rows["wide"]):
+        (run / "wall_clock.json").write_text(json.dumps({"env_steps": 41300, "wall_minutes": 92}))
+        (run / "checkpoints" / "best" / "score.json").write_text(json.dumps({"step": 40258}))
+    report = comparison_report("T", "python c.py", rows, difference=("wide", "base", "wide − base", ["distance"]))
+    lines = report.splitlines()
+    assert lines[:3] == ["# T", "", "`python c.py`"]
+    order = [
+        lines.index(x)
+        for x in (
+            "- base: `s0` trained to step 41,300 in 92 min; best checkpoint at 40,258",
+            "| SmallEmpty | wide | 1 | 10.00 | 150.0 | 187.5 | 2.0 | 7.50 |",
+            "## wide − base",
+            "| SmallEmpty | -50.0 |",
+        )
+    ]
+    assert order == sorted(order)
+    no_schedule = comparison_report("T", "python c.py", rows, schedule=False)
+    assert "trained to step" not in no_schedule and "## " not in no_schedule.replace("# T", "")
