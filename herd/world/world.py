@@ -108,12 +108,13 @@ class BoxDeliveryWorld:
         self._done = True
 
     # --- episode ------------------------------------------------------------------------------
-    def reset(self, seed: int | None = None) -> dict[str, np.ndarray]:
+    def reset(self, seed: int | None = None, layout: Layout | None = None) -> dict[str, np.ndarray]:
+        """A new episode in a room drawn from the seed, or in `layout` as given (a measured room: herd.deploy)."""
         if seed is not None:
             self.rng = np.random.RandomState(seed)
         # replaying from here redraws this episode (exact training resume at an episode boundary)
         self.episode_rng_state = self.rng.get_state()
-        layout = sample_layout(self.config.layout, self.rng)
+        layout = sample_layout(self.config.layout, self.rng) if layout is None else layout
         self.layout = layout
         self.geom = MapGeometry.for_room(layout.room_length, layout.room_width)
         self.static_map = static_obstacle_map(self.geom, layout.static_polygons)
@@ -362,6 +363,11 @@ class BoxDeliveryWorld:
         self._box_dist = self._box_distances()
         self.rng.set_state(snap.rng_state)
         return self._observe()
+
+    @property
+    def done(self) -> bool:
+        """The episode has ended (every box delivered, or the inactivity cutoff): reset before stepping."""
+        return self._done
 
     @property
     def robot_pose(self) -> np.ndarray:

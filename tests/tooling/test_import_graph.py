@@ -31,6 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("policies",),
     ("evaluation",),
     ("training",),
+    ("deploy",),  # the real robot: poses -> policies -> velocity commands
     ("bench", ENTRY),
 )
 
