@@ -4,9 +4,11 @@ beside the shorter runs of issue 20, and how often its training goals fall insid
     python experiments/tables_60k/schedule.py [--run herd_60k=RUN_DIR ...]  # -> schedule.md, schedule.png
 
 The periodic evaluation is the mean boxes over the paper's four rooms, 5 greedy episodes each on the
-held-out stream seed 1000 (the same rooms for every run). The near-goal fraction is the share of a
-training episode's steps whose goal pixel lies within the controller's 0.6 m arrival radius (the turn in
-place of the stalling trap, experiments/herd_learning), averaged over the episodes ending in each bin.
+held-out stream seed 1000 (the same rooms for every run). In the figure each row is the mean over its
+seeds with their min-max band; colour is the method, line style the schedule, the legends below the
+panels. The near-goal fraction is the share of a training episode's steps whose goal pixel lies within
+the controller's 0.6 m arrival radius (the turn in place of the stalling trap, experiments/herd_learning),
+averaged over the episodes ending in each bin.
 """
 
 from __future__ import annotations
@@ -16,7 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from herd.evaluation.curves import read_scalar
+from herd.evaluation.curves import (
+    eval_every,
+    evaluation_curve,
+    palette,
+    read_scalar,
+    save_atomic,
+    seed_count,
+    warmup_of,
+)
 
 HERE = Path(__file__).resolve().parent
 EXPERIMENTS = HERE.parent
@@ -62,6 +72,25 @@ for side_label, (side_folder, side_prefix) in SIDE_60K.items():
     side_runs = sorted((EXPERIMENTS / side_folder / "runs").glob(f"{side_prefix}*"))
     if side_runs:
         RUNS[seeds_label(side_label, side_runs, side_prefix)] = side_runs
+# the figure: colour = method (the first of these words a label starts with), line style = schedule
+METHODS = ("HeRD trained in small_mixed", "HeRD with the wide", *ROWS_60K.values(), "stall penalty", "small_mixed")
+SCHEDULES = {"lite-60k": "-", "lite-20k": "--", "lite-10k": ":"}
+
+
+def method_of(label: str) -> str:
+    """The method a row's label names (HeRD's variants in small_mixed count as one); a label given with
+    --run that names none is a method of its own."""
+    for method in METHODS:
+        if label.lower().startswith(method.lower()):
+            return "small_mixed" if "small_mixed" in method else method
+    return label
+
+
+def style_of(label: str) -> str:
+    """The line style of the schedule a label names; solid for a label that names none."""
+    return next((style for name, style in SCHEDULES.items() if name in label), "-")
+
+
 BIN = 5000  # env steps per near-goal bin
 
 
@@ -78,6 +107,59 @@ def near_goal_by_bin(run: Path) -> dict[int, float]:
     return {b: float(np.mean(v)) for b, v in sorted(bins.items())}
 
 
+def draw(runs: dict[str, list[Path]], near: dict[str, list[dict[int, float]]]):
+    """The figure: per row the periodic evaluation's mean over its seeds with their min-max band (left) and
+    the near-goal share likewise (right, the rows that logged it); each panel's legend below it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    methods = list(dict.fromkeys(method_of(label) for label in runs))
+    colour = dict(zip(methods, palette(len(methods)), strict=True))
+    fig, (ax_val, ax_near) = plt.subplots(1, 2, figsize=(12, 4.2))
+    warmups = set()
+    for label, folders in runs.items():
+        style = {"color": colour[method_of(label)], "ls": style_of(label), "lw": 1.3, "ms": 3, "marker": "o"}
+        curves = {ax_val: evaluation_curve([read_scalar(r, "val/boxes") for r in folders], eval_every(folders))}
+        ax_val.plot(curves[ax_val].steps, curves[ax_val].mean, label=label, **style)
+        logged = [bins for bins in near[label] if bins]
+        if logged:
+            curves[ax_near] = evaluation_curve([(np.array(list(b)), np.array(list(b.values()))) for b in logged], BIN)
+            seeds = seed_count(curves[ax_near].seeds)
+            ax_near.plot(
+                curves[ax_near].steps, curves[ax_near].mean, label=f"{label.rsplit(' (', 1)[0]} ({seeds})", **style
+            )
+        for ax, curve in curves.items():
+            if curve.seeds > 1:
+                ax.fill_between(curve.steps, *curve.band("min-max"), color=style["color"], alpha=0.12, lw=0)
+        warmups |= {w.steps for w in map(warmup_of, folders) if w is not None}
+    ax_val.axhline(PAPER_HERD_MEAN, color="k", ls="-.", lw=1, label=f"paper's HeRD ({PAPER_HERD_MEAN:.2f})")
+    ax_val.set_ylabel("boxes, periodic evaluation")
+    ax_near.set_ylabel("steps aimed inside the arrival radius")
+    for ax in (ax_val, ax_near):
+        for steps in sorted(warmups):
+            ax.axvline(steps, color="0.5", ls=":", lw=1)
+        handles, _ = ax.get_legend_handles_labels()
+        ends = ", ".join(f"{s:,}" for s in sorted(warmups))
+        handles.append(Line2D([], [], color="0.5", ls=":", lw=1, label=f"end of the uniform warm-up ({ends} steps)"))
+        ax.set_xlabel("env steps (warm-up included)")
+        ax.grid(alpha=0.3)
+        ax.legend(
+            handles=handles,
+            fontsize=6.5,
+            ncol=2,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.16),
+            title="mean over seeds, band: their min-max; colour: method, line: schedule",
+            title_fontsize=6.5,
+        )
+    ax_val.set_title("periodic greedy evaluation (4 rooms x 5 episodes, held-out seed 1000)", fontsize=9)
+    ax_near.set_title("near-goal share of training steps, per 5k-step bin (rows that logged it)", fontsize=9)
+    return fig
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", action="append", default=[], help="LABEL=RUN_DIR, replacing or adding a row")
@@ -86,6 +168,8 @@ def main(argv: list[str] | None = None) -> None:
     runs = dict(RUNS)
     for pair in args.run:
         label, _, folder = pair.partition("=")
+        if not label or not Path(folder).is_dir():
+            parser.error(f"--run {pair!r}: give LABEL=RUN_DIR with an existing run folder")
         runs[label] = [Path(folder)]
     lines = [
         "| run | seed folder | periodic evaluation: step -> boxes (mean of 4 rooms x 5 episodes) |",
@@ -95,33 +179,20 @@ def main(argv: list[str] | None = None) -> None:
         "| run | seed folder | near-goal fraction of training steps, per 5k-step bin of episode ends |",
         "|---|---|---|",
     ]
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_val, ax_near) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for i, (label, folders) in enumerate(runs.items()):
-        color = f"C{i}"
-        for j, run in enumerate(folders):
+    near: dict[str, list[dict[int, float]]] = {}
+    for label, folders in runs.items():
+        for run in folders:
             steps, boxes = read_scalar(run, "val/boxes")
             evals = ", ".join(f"{int(s)}: {b:.2f}" for s, b in zip(steps, boxes, strict=True))
             lines.append(f"| {label} | `{run.name}` | {evals} |")
-            ax_val.plot(steps, boxes, "o-", color=color, ms=3, lw=1.2, label=label if j == 0 else None)
-            near = near_goal_by_bin(run)
-            cells = ", ".join(f"{b - BIN}-{b}: {f:.3f}" for b, f in near.items()) or "not logged (older than it)"
+            bins = near_goal_by_bin(run)
+            near.setdefault(label, []).append(bins)
+            cells = ", ".join(f"{b - BIN}-{b}: {f:.3f}" for b, f in bins.items()) or "not logged (older than it)"
             near_lines.append(f"| {label} | `{run.name}` | {cells} |")
-            ax_near.plot(list(near), list(near.values()), "o-", color=color, ms=3, lw=1.2)
-    ax_val.axhline(PAPER_HERD_MEAN, color="k", ls=":", lw=1, label=f"paper's HeRD ({PAPER_HERD_MEAN:.2f})")
-    ax_val.set_ylabel("boxes, periodic evaluation")
-    ax_near.set_ylabel("steps aimed inside the arrival radius")
-    for ax in (ax_val, ax_near):
-        ax.set_xlabel("env steps (1,000 warm-up included)")
-        ax.grid(alpha=0.3)
-    ax_val.legend(fontsize=6.5, loc="lower right")
-    fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out / "schedule.png", dpi=110)
+    fig = draw(runs, near)
+    save_atomic(fig, args.out / "schedule.png", dpi=110)
+    import matplotlib.pyplot as plt
+
     plt.close(fig)
     text = "\n".join(
         ["# HeRD over the schedule (`python experiments/tables_60k/schedule.py`)", "", *lines, "", *near_lines, ""]

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from herd.evaluation.curves import plot_seed_curves
 from herd.evaluation.task_metrics import TASK_COLUMNS as TASK_METRICS
 from herd.io.checkpoint import Checkpointer, CheckpointError
 
@@ -471,40 +472,21 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 def plot_curves(plans: Sequence[RunPlan], experiments: Sequence[str], out: Path, points: int = 200) -> list[str]:
-    """curves.png: boxes per training episode against env steps, per experiment the mean over its seeds on a
-    common step grid (where every seed has logged) with a min–max band. Returns notes; writes nothing without logs."""
-    from herd.evaluation.curves import plot_mean_curves, read_scalar
-
-    notes, curves = [], {}
+    """curves.png: per experiment the mean over its seeds with a band (herd.evaluation.curves: the periodic
+    greedy evaluation where every run logged it, else the training episodes after the warm-up). Returns
+    notes; writes nothing without logs."""
+    notes, series = [], {}
     for experiment in experiments:
-        logged, given = [], [p for p in plans if p.experiment == experiment]
-        if not given:
+        given = [p.run_dir for p in plans if p.experiment == experiment]
+        if given:
+            series[LABELS[experiment]] = given
+        else:
             notes.append(f"curves: no {experiment} runs given")
-            continue
-        for plan in given:
-            try:
-                logged.append(read_scalar(plan.run_dir, "train/episode_boxes"))
-            except (FileNotFoundError, ValueError) as err:
-                notes.append(f"curves: {plan.run_dir} left out ({' '.join(str(err).split())})")
-        logged = [(s, v) for s, v in logged if len(s)]
-        if not logged:
-            notes.append(f"curves: no training log for {experiment}")
-            continue
-        lo, hi = max(float(s.min()) for s, _ in logged), min(float(s.max()) for s, _ in logged)
-        grid = np.linspace(lo, hi, points) if hi > lo else np.array([lo])
-        values = np.stack([np.interp(grid, s, v) for s, v in logged])
-        curves[experiment] = (grid, values)
-    if not curves:
+    written, curve_notes = plot_seed_curves(series, out, points) if series else (None, [])
+    notes += curve_notes
+    if written is None:
         notes.append("curves.png not written: no training logs for " + ", ".join(experiments))
-        return notes
-    labelled = {f"{LABELS[e]} ({seed_count(len(values))})": (grid, values) for e, (grid, values) in curves.items()}
-    plot_mean_curves(labelled, out, "boxes per episode (training)")
     return notes
-
-
-def seed_count(n: int) -> str:
-    """'1 seed', '2 seeds': the curves' legend says how many training runs each line pools."""
-    return f"{n} seed" if n == 1 else f"{n} seeds"
 
 
 def videos_of(out_dir: Path) -> list[str]:

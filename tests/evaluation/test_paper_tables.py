@@ -11,7 +11,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 import herd.evaluation.plan
-from herd.evaluation.paper_tables import PAPER, RunPlan, pool, seed_count
+from herd.evaluation.paper_tables import PAPER, RunPlan, pool
 from herd.tables import main
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
@@ -189,10 +189,6 @@ def test_a_negative_thread_count_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main([str(tmp_path), "--out", str(tmp_path / "out"), "--threads", "-1"])
     assert exit_info.value.code == 2 and "--threads must be >= 0" in capsys.readouterr().err
-
-
-def test_the_curves_legend_counts_seeds_in_english():
-    assert [seed_count(n) for n in (1, 2, 5)] == ["1 seed", "2 seeds", "5 seeds"]
 
 
 def test_odometry_stands_beside_distance_and_older_episodes_show_a_dash():
