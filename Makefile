@@ -11,7 +11,7 @@ SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -ec
 FILTER := sed '/is ignored/d'
 
-.PHONY: run demo test lint format bench clean
+.PHONY: run demo test lint format bench clean clean-runs
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -51,5 +51,21 @@ format: $(DEVSTAMP)
 bench: $(STAMP)
 	$(BIN)/python -m herd.bench.env --layout small_empty --steps 300 --seed 0 --json
 
+# Only what the other targets rebuild: the virtual environment, the package metadata and the tools' caches.
 clean:
-	rm -rf $(VENV) outputs multirun .pytest_cache
+	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+
+# Where herd writes results: runs/ (training runs with their checkpoints and evaluations, the quick start,
+# sweeps) and data/ (herd.collect's demonstrations). Lists them with their sizes and deletes them only with
+# CONFIRM=1 (make clean-runs CONFIRM=1).
+RESULTS := runs data
+clean-runs:
+	@found=$$(ls -d $(RESULTS) 2>/dev/null || true); \
+	if [ -z "$$found" ]; then echo "no results to remove (none of: $(RESULTS))"; exit 0; fi; \
+	du -sh $$found; \
+	if [ "$(CONFIRM)" != 1 ]; then \
+	  echo "nothing removed: these hold results (checkpoints, evaluations, demonstrations); to delete them: make clean-runs CONFIRM=1"; \
+	  exit 0; \
+	fi; \
+	rm -rf $$found && echo "removed" $$found

@@ -3,7 +3,7 @@
 Layout of `<run>/checkpoints/`:
     step_00006000/state.pt     tensors and plain containers only (torch.load(weights_only=True))
     step_00006000/config.json  the resolved config that wrote it
-    step_00006000/buffer/      TorchRL's own replay-buffer dump (memory-mapped tensors + JSON); latest only
+    step_00006000/buffer/      the replay buffer (herd.training.replay_files: filled rows, compressed); latest only
     last -> step_00006000      relative symlink to the latest complete folder (older runs wrote a text
                                file naming it: still read); if a kill left it missing, dangling or
                                naming a corrupt folder, latest() takes the newest intact one

@@ -20,6 +20,11 @@ improvement of its score is written to `checkpoints/best/`.
 With `run.collector=overlap` the updates run in a learner process beside the collector, one update round
 behind it (herd.training.overlap); the loop drains it before each checkpoint, evaluation and stop. The
 default, `auto`, overlaps on two or more cores (herd.training.collector_choice).
+
+The first Ctrl-C or SIGTERM stops training after the step in progress: the learner drained and shut
+down, a checkpoint at that step, one line ("stopped at step N; the same command resumes") and exit status
+130 (SIGINT) or 143 (SIGTERM) (herd.training.stop_signal). Stopped mid-episode, the resumed run starts a
+fresh episode (as with several envs), so it is no longer bit-identical to an unbroken one; no step is lost.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from __future__ import annotations
 import copy
 import json
 import logging
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -66,8 +72,10 @@ from herd.training.double_dqn import compile_qnet
 from herd.training.overlap import LearnerProcess, copy_weights
 from herd.training.periodic_eval import PeriodicEval, Score, check_options
 from herd.training.registry import check_policy_config
+from herd.training.replay_files import ReplayFiles, load_replay
 from herd.training.run_logger import RunLogger
 from herd.training.settings import ConfigError, check_config
+from herd.training.stop_signal import StopRequest, TrainingStopped
 from herd.world.actions import pixel_distances
 from herd.world.config import NUM_ACTIONS
 
@@ -231,8 +239,8 @@ class DQNTrainer(RunLogger):
             _log.info("run.collector=%s: %s (%d usable cores)", cfg.run.collector, self.collector, usable_cores())
             cfg.run.collector = self.collector
             self.config = OmegaConf.to_container(cfg, resolve=True)
-        threads = int(cfg.run.threads) or (1 if self.collector == "overlap" else 0)  # overlap: one core each
-        set_threads(threads)
+        # overlap: one process per core, so run.threads=0 is one thread each too (herd.io.threads)
+        threads = set_threads(cfg.run.threads, "run.threads", per_process=self.collector == "overlap")
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
@@ -320,11 +328,11 @@ class DQNTrainer(RunLogger):
 
     def save(self) -> Path:
         self._load_buffer()  # never write (and prune down to) an empty buffer over the checkpoint's
-        return self.checkpoints.save(self.frames, self.state(), self.config, self.buffer)
+        return self.checkpoints.save(self.frames, self.state(), self.config, ReplayFiles(self.buffer))
 
     def _load_buffer(self) -> None:
         if self._buffer_dump is not None:
-            self.buffer.loads(self._buffer_dump)
+            load_replay(self.buffer, self._buffer_dump)
             self._buffer_dump = None
 
     def _restore(self) -> None:
@@ -341,7 +349,7 @@ class DQNTrainer(RunLogger):
         self.egreedy.load_state_dict(state["egreedy"])
         counters = state["counters"]
         self.frames, self.updates, self.episodes = counters["frames"], counters["updates"], counters["episodes"]
-        if (folder / "buffer").exists():  # loaded by run() only if training goes on (0.7 GB at full size)
+        if (folder / "buffer").exists():  # loaded by run() only if training goes on
             self._buffer_dump = folder / "buffer"
         else:  # an older checkpoint, fallen back to because the newest was not intact
             _log.warning("%s has no replay buffer (only the newest checkpoint keeps one): it starts empty", folder)
@@ -424,73 +432,85 @@ class DQNTrainer(RunLogger):
         postfix: dict[str, str] = {}
         recent: list[dict[str, float]] = []
         losses: list[float] = []
-        stopped_early = False
-        try:
-            for batch in collector:
-                flat = batch.reshape(-1)
-                n = flat.numel()
-                self.frames += n
-                if self.uniform_warmup is not None:  # the next batch's actions: still the warm-up's?
-                    self.uniform_warmup.active = self.frames < int(t.learning_starts)
-                if self.learner is not None:  # the previous round is done before the buffer grows
-                    losses += self._drain()
-                self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
-                done_eps = records.add(batch)
-                self.episodes += len(done_eps)
-                recent = (recent + done_eps)[-20:]
-                if self.frames > int(t.learning_starts):
-                    self.egreedy.step(n)
-                    if self.learner is not None:  # learns while the collector acts the next step
-                        self.learner.submit(n * int(t.updates_per_step))
-                        self.updates += n * int(t.updates_per_step)
-                    else:
-                        losses += self.learn(n * int(t.updates_per_step))
-                        collector.update_policy_weights_()
-                bar.update(n)
-                if self.frames >= next_log:
-                    now = time.perf_counter()
-                    metrics = self._metrics(recent, losses, now - last_log_time, last_log_frames, last_log_updates)
-                    if logger is not None:
-                        for key, value in metrics.items():
-                            logger.log_scalar(key, value, step=self.frames)
-                    postfix.update(
-                        eps=f"{metrics['train/epsilon']:.2f}",
-                        boxes=f"{metrics.get('train/episode_boxes', float('nan')):.1f}",
-                        sps=f"{metrics['time/env_steps_per_s']:.1f}",
+        stopped_early = boundary = False
+        # Ctrl-C / SIGTERM: finish this step, checkpoint, then stop (herd.training.stop_signal)
+        with StopRequest() as request:
+            try:
+                for batch in collector:
+                    flat = batch.reshape(-1)
+                    n = flat.numel()
+                    self.frames += n
+                    if self.uniform_warmup is not None:  # the next batch's actions: still the warm-up's?
+                        self.uniform_warmup.active = self.frames < int(t.learning_starts)
+                    if self.learner is not None:  # the previous round is done before the buffer grows
+                        losses += self._drain()
+                    self.buffer.extend(flat.select(*BUFFER_KEYS).to("cpu"))
+                    done_eps = records.add(batch)
+                    self.episodes += len(done_eps)
+                    recent = (recent + done_eps)[-20:]
+                    if self.frames > int(t.learning_starts):
+                        self.egreedy.step(n)
+                        if self.learner is not None:  # learns while the collector acts the next step
+                            self.learner.submit(n * int(t.updates_per_step))
+                            self.updates += n * int(t.updates_per_step)
+                        else:
+                            losses += self.learn(n * int(t.updates_per_step))
+                            collector.update_policy_weights_()
+                    bar.update(n)
+                    if self.frames >= next_log:
+                        now = time.perf_counter()
+                        metrics = self._metrics(recent, losses, now - last_log_time, last_log_frames, last_log_updates)
+                        if logger is not None:
+                            for key, value in metrics.items():
+                                logger.log_scalar(key, value, step=self.frames)
+                        postfix.update(
+                            eps=f"{metrics['train/epsilon']:.2f}",
+                            boxes=f"{metrics.get('train/episode_boxes', float('nan')):.1f}",
+                            sps=f"{metrics['time/env_steps_per_s']:.1f}",
+                        )
+                        bar.set_postfix(postfix)
+                        losses, last_log_time, last_log_frames, last_log_updates = [], now, self.frames, self.updates
+                        next_log += int(r.log_every)
+                    # one env: only at an episode end, where the collector has just reset the world
+                    boundary = not single or bool(flat["next", "done"][-1])
+                    if boundary and single:
+                        self._episode_rng = numpy_state(env.episode_rng_state())
+                    evaluate = next_eval is not None and self.frames >= next_eval and boundary
+                    checkpoint = self.frames >= next_checkpoint and boundary
+                    limit = float(r.max_wall_minutes)
+                    stop = (
+                        limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target
                     )
-                    bar.set_postfix(postfix)
-                    losses, last_log_time, last_log_frames, last_log_updates = [], now, self.frames, self.updates
-                    next_log += int(r.log_every)
-                # one env: only at an episode end, where the collector has just reset the world
-                boundary = not single or bool(flat["next", "done"][-1])
-                if boundary and single:
-                    self._episode_rng = numpy_state(env.episode_rng_state())
-                evaluate = next_eval is not None and self.frames >= next_eval and boundary
-                checkpoint = self.frames >= next_checkpoint and boundary
-                limit = float(r.max_wall_minutes)
-                stop = limit > 0 and boundary and time.perf_counter() - started > 60 * limit and self.frames < target
-                if self.learner is not None and (evaluate or checkpoint or stop):
-                    losses += self._drain()  # evaluate and save the learned weights; act with them, as a resume does
-                if evaluate:
-                    postfix["val"] = f"{self.validate(logger):.2f}"
-                    bar.set_postfix(postfix)
-                    next_eval = (self.frames // every + 1) * every
-                if checkpoint:
-                    self.save()
-                    next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)
-                for callback in self.step_callbacks:
-                    callback(self.frames)
-                if stop:
-                    stopped_early = True
-                    break
-            if self.learner is not None:
-                self._drain()
-        finally:
-            if self.learner is not None:
-                self.learner.close()
-            collector.shutdown()
-            bar.close()
-        self.save()
+                    stop = stop or request.requested
+                    if self.learner is not None and (evaluate or checkpoint or stop):
+                        losses += (
+                            self._drain()
+                        )  # evaluate and save the learned weights; act with them, as a resume does
+                    if evaluate:
+                        postfix["val"] = f"{self.validate(logger):.2f}"
+                        bar.set_postfix(postfix)
+                        next_eval = (self.frames // every + 1) * every
+                    if checkpoint:
+                        self.save()
+                        next_checkpoint = (self.frames // int(r.checkpoint_every) + 1) * int(r.checkpoint_every)
+                    for callback in self.step_callbacks:
+                        callback(self.frames)
+                    if stop:
+                        stopped_early = True
+                        break
+                if self.learner is not None:
+                    self._drain()
+            finally:
+                if self.learner is not None:
+                    self.learner.close()
+                collector.shutdown()
+                bar.close()
+            if single and not boundary:  # mid-episode: a resumed run cannot replay it, so it starts a fresh one
+                self._episode_rng = None
+            self.save()
+        if request.requested:
+            print(f"stopped at step {self.frames}; the same command resumes", file=sys.stderr, flush=True)
+            raise TrainingStopped(request.signum, self.frames)
         return self.summary(finished=not stopped_early)
 
     def _drain(self) -> list[float]:

@@ -8,7 +8,8 @@ the collector then acts step k+1 beside those updates. So the reference's ratio 
 holds exactly, the buffer is never written while it is read, and the actor is always exactly one update
 round behind the learner (`trainer.updates_per_step * trainer.frames_per_batch` updates), except right
 after a checkpoint, periodic evaluation or stop, where the loop drains the learner first (lag 0), as a
-resumed run starts.
+resumed run starts. The learner ignores Ctrl-C and SIGTERM (they reach the whole process group): the
+trainer stops on them after draining it, then closes its pipe.
 
 A process, not a thread: measured here, a learner thread ran the update at about half speed beside the
 actor (both hold the GIL for their Python between kernels; HeRD's batch-1 diffusion sample is almost all
@@ -39,10 +40,16 @@ from tensordict import TensorDictBase
 from torch import nn
 
 from herd.training.double_dqn import DoubleDQN, compile_qnet
+from herd.training.stop_signal import SignalsBlocked, ignore_stop_signals
 
 
 def _learner_main(conn: Any, dqn: DoubleDQN, storage: TensorDictBase, threads: int, compile_net: bool) -> None:
-    """The learner process: for each batch of indices, the Double DQN updates on those storage rows."""
+    """The learner process: for each batch of indices, the Double DQN updates on those storage rows.
+
+    Ctrl-C and SIGTERM are the trainer's to handle (herd.training.stop_signal): it finishes the round,
+    checkpoints and closes the pipe, which ends this process.
+    """
+    ignore_stop_signals()
     if threads:
         torch.set_num_threads(threads)
     if compile_net:
@@ -96,7 +103,8 @@ class LearnerProcess:
         args = (child, self.dqn, storage, self.threads, self.compile_net)
         process = ctx.Process(target=_learner_main, args=args, daemon=True, name="herd-learner")
         try:
-            process.start()
+            with SignalsBlocked():  # the learner starts with them blocked, then ignores them
+                process.start()
         finally:  # a start that fails leaves no half-made learner for close() to trip over
             child.close()
         self._process, self._conn = process, parent

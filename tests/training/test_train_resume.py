@@ -313,15 +313,13 @@ def test_a_rerun_logs_its_evaluation_with_its_one_logger_and_closes_it(failed_ev
 def test_rerunning_a_finished_run_does_not_load_its_replay_buffer(failed_eval, tmp_path, monkeypatch):
     import shutil
 
-    from torchrl.data import TensorDictReplayBuffer
-
     from herd.train import train
 
-    def refuse(self, path):
+    def refuse(buffer, path):
         raise AssertionError(f"loaded the replay buffer {path}")
 
     shutil.copytree(failed_eval[0], tmp_path, dirs_exist_ok=True)
-    monkeypatch.setattr(TensorDictReplayBuffer, "loads", refuse)
+    monkeypatch.setattr("herd.training.dqn_trainer.load_replay", refuse)
     result = train(_compose(*WITH_EVAL, "eval.episodes=0"), tmp_path)
     assert result["finished"] and result["resumed_from"].endswith("step_00000116")
 
