@@ -35,14 +35,18 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.threads,
-          eval.layouts, eval.episodes, eval.seed, eval.videos, eval.log_videos, eval.baselines, eval.overwrite]
+        # the keys that do not change what a run computes (run.threads does: it names the run); a finished
+        # run given a larger trainer.total_steps resumes in its folder and trains on; run.name is the folder
+        exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.log_every, run.name,
+          trainer.total_steps, eval.layouts, eval.episodes, eval.seed, eval.videos, eval.log_videos,
+          eval.baselines, eval.overwrite]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   # A multirun job lands in the very folder of the single command with the same overrides
   # (sweep.dir/sweep.subdir = run.dir), so a sweep resumes single runs and vice versa. Hydra resolves
   # both keys per job (${name} is that job's experiment); the sweep itself writes runs/multirun.yaml
   # (the last sweep's config) and, with a submitit launcher, its job logs under runs/.submitit/.
-  # The folder name is the task overrides outside exclude_keys, canonical and sorted (herd/io/run_names.py):
+  # The folder name is run.name if given, else the task overrides outside exclude_keys, canonical and sorted,
+  # abbreviated with a hash past 64 bytes (herd/io/run_names.py; the full overrides are in its run.json):
   # as typed, Hydra would spell a sweep job's overrides differently from the single command's. It is safe to
   # pass back unquoted (runs/sam/experiment-sam__seed-0: no `=`, `,` or `+`); a folder of the old spelling
   # (runs/sam/+experiment=sam,seed=0) is kept where it exists, so its run resumes (herd/training/run_folder.py).

@@ -5,9 +5,10 @@ nobody has to know which submodule holds what. The names resolve lazily (PEP 562
 `_EXPORTS` table of module paths): `import herd` stays cheap (no torch) and the package's own init
 imports no layer, so tests/tooling/test_import_graph.py's layer order is untouched.
 
-Not exported: `train` and `evaluate`, the names of the entry modules herd.train and herd.evaluate (once
-one is imported, Python binds the module to that attribute and would shadow a function of the same name).
-Their Python forms are `trainer_class(name)(cfg, run_dir).run()` and `run_episodes`.
+`train` is the entry module herd.train itself, which is callable: `from herd import train;
+run = train("+experiment=sam", "env=small_empty", total_steps=2000)` trains as `python -m herd.train`
+does and returns the run folder and its summary (a function of that name here would be shadowed by the
+module once anything imports it). `evaluate` is not exported; its Python form is `run_episodes`.
 """
 
 from __future__ import annotations
@@ -41,11 +42,14 @@ _EXPORTS: dict[str, str] = {
     "trainer_class": "herd.training.registry",
 }
 
-__all__ = list(_EXPORTS)
+_SUBMODULES = ("train",)  # callable entry modules
+__all__ = [*_EXPORTS, *_SUBMODULES]
 
 
 def __getattr__(name: str) -> Any:
     """Import the defining module on first access and cache the name here (PEP 562)."""
+    if name in _SUBMODULES:  # bound here by the import itself
+        return importlib.import_module(f"herd.{name}")
     if name not in _EXPORTS:
         raise AttributeError(f"module 'herd' has no attribute {name!r}")
     value = getattr(importlib.import_module(_EXPORTS[name]), name)
@@ -54,4 +58,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+    return sorted({*globals(), *_EXPORTS, *_SUBMODULES})

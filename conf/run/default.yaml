@@ -22,4 +22,5 @@ learner_threads: 0  # overlap: torch threads of the learner process (0: run.thre
 # steps after a one-time compile (about 5 min the first time on a machine, then cached by inductor);
 # float-tolerance, not bit-for-bit, equal to eager (experiments/train_speed)
 compile: false
+name: null  # the run folder's name (null: made from the overrides; a finished run given more steps trains on)
 max_wall_minutes: 0  # > 0: checkpoint and stop after this many minutes (resume by running again)

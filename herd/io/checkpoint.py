@@ -26,7 +26,7 @@ import numpy as np
 import torch
 import yaml
 
-from herd.io.run_names import renamed_run
+from herd.io.run_names import FREE_ON_RESUME, renamed_run
 
 _log = logging.getLogger(__name__)
 
@@ -42,8 +42,9 @@ def run_free_keys(config_yaml: Path = CONFIG_YAML) -> tuple[str, ...]:
     return tuple(hydra_cfg["job"]["config"]["override_dirname"]["exclude_keys"])
 
 
-# Config keys that may differ between the run that wrote a checkpoint and the one resuming it.
-RESUME_FREE_KEYS = run_free_keys()
+# Config keys that may differ between the run that wrote a checkpoint and the one resuming it: those that do
+# not name the run, and run.threads (herd.train warns that the run is no longer bit-identical to one unbroken).
+RESUME_FREE_KEYS = run_free_keys() + FREE_ON_RESUME
 
 
 class CheckpointError(RuntimeError):
@@ -265,7 +266,7 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
             found = Checkpointer(candidate).latest()
             if found is not None:
                 return found
-    renamed = renamed_run(path, RESUME_FREE_KEYS)  # an old-style run folder name, for a run named since
+    renamed = renamed_run(path)  # an old-style run folder name, for a run named since
     if renamed is not None:
         return resolve_checkpoint(renamed)
     raise CheckpointError(f"no checkpoint found at {path} (expected a run folder, checkpoints/, step_* or best)")

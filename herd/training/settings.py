@@ -12,12 +12,16 @@ schema of algorithm hyperparameters under `trainer.*`, chosen by `trainer.name`.
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import MISSING, dataclass, fields
 from typing import Any, get_type_hints
 
 from omegaconf import DictConfig, OmegaConf
 
 from herd.training.collector_choice import COLLECTORS
+
+
+_FOLDER_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")  # run.name: one folder, safe for Hydra
 
 
 class ConfigError(ValueError):
@@ -61,11 +65,20 @@ class RunSettings:
     learner_threads: int = 0  # overlap: torch threads of the learner process (0: run.threads)
     # torch.compile the Q-network's update and HeRD's diffusion sampler (one env); minutes to compile once
     compile: bool = False
+    name: str | None = None  # the run folder's name (null: from the overrides, herd.io.run_names)
 
     CHECKS = (
         positive("num_envs", "checkpoint_every", "log_every"),
         non_negative("threads", "eval_every", "learner_threads"),
         lambda s: [] if s.collector in COLLECTORS else [f"collector must be one of {COLLECTORS}, got {s.collector!r}"],
+        lambda s: (
+            []
+            if s.name is None or (_FOLDER_NAME.fullmatch(s.name) and s.name != "latest")
+            else [
+                f"name must be letters, digits, '.', '_' and '-' (not starting with '.', not 'latest'), at most 100, "
+                f"got {s.name!r}"
+            ]
+        ),
     )
 
 

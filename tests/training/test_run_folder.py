@@ -9,10 +9,17 @@ from hydra import compose, initialize_config_dir
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
 from herd.io.checkpoint import resolve_checkpoint
-from herd.io.run_names import legacy_run_name, renamed_run, run_name
-from herd.training.run_folder import diffusion_checkpoint, experiment_default, run_folder
+from herd.io.run_names import SHORT_NAME, legacy_run_name, renamed_run, run_hash, run_key, run_name
+from herd.training.run_folder import (
+    check_run_record,
+    diffusion_checkpoint,
+    experiment_default,
+    name_free_keys,
+    run_folder,
+)
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
+EXCLUDED = name_free_keys()  # conf/config.yaml's exclude_keys
 DERIVED = "${herd_diffusion_checkpoint:${diffusion.name}}"  # what +experiment=diffusion diffusion=<the network> writes
 AWKWARD = [  # every kind of value an override may hold
     "+experiment=herd",
@@ -33,7 +40,7 @@ def test_typed_and_canonical_spellings_name_the_same_folder():
     typed = ["trainer.lr=1e-4", "+experiment=herd", "run.progress_bar=true", "env.physics.dt=0.0020"]
     canonical = ["+experiment=herd", "env.physics.dt=0.002", "run.progress_bar=True", "trainer.lr=0.0001"]
     assert run_name(typed) == run_name(canonical)
-    assert run_name(typed) == "env.physics.dt-0.002__experiment-herd__run.progress_bar-True__trainer.lr-0.0001"
+    assert run_key(typed) == "env.physics.dt-0.002__experiment-herd__run.progress_bar-True__trainer.lr-0.0001"
 
 
 def test_a_name_passes_back_unquoted_as_one_string_value_and_stays_one_folder_level():
@@ -67,12 +74,44 @@ def test_excluded_keys_are_left_out_and_the_prefix_does_not_change_the_name():
     assert run_name(["+trainer.lr=1"]) == run_name(["++trainer.lr=1"]) == run_name(["trainer.lr=1"])  # one config
 
 
-def test_a_long_name_is_cut_with_a_hash_of_the_whole():
+def test_a_long_name_is_abbreviated_readably_with_a_hash_of_the_whole():
     base = [f"trainer.option_{i}=experiments/some/long/path/{i}" for i in range(8)]
     long, other = run_name(base), run_name([*base[:-1], "trainer.option_7=experiments/some/long/path/8"])
-    assert len(long.encode()) <= 200 and len(other.encode()) <= 200
-    assert long != other and long[:150] == other[:150]  # same start, told apart by the hash
+    assert len(long.encode()) <= SHORT_NAME and len(other.encode()) <= SHORT_NAME
+    assert long != other and long.rsplit("-", 1)[0] == other.rsplit("-", 1)[0]  # told apart by the hash
     assert run_name(base) == long  # deterministic
+
+
+FINE_TUNE = [  # the kind of command whose folder name was 200 escaped characters
+    "+experiment=herd",
+    "env=small_empty",
+    "trainer.init_qnet=runs/sam/experiment-sam__env-small_empty__seed-0/checkpoints/best",
+    "policy.checkpoints.diffusion=runs/diffusion/experiment-diffusion/checkpoints/best",
+    "trainer.eps_init=0.1",
+    "seed=0",
+]
+
+
+def test_a_fine_tunes_name_is_short_and_starts_with_the_experiment_env_and_seed():
+    name = run_name(FINE_TUNE, EXCLUDED)
+    assert len(name) <= SHORT_NAME and name.startswith("experiment-herd__env-small_empty__seed-0")
+    assert name.endswith("-" + run_hash(FINE_TUNE, EXCLUDED))
+    assert run_key(FINE_TUNE, EXCLUDED) != name  # the full key is kept in the folder (run.json)
+
+
+def test_the_name_holds_what_changes_the_result_and_nothing_else():
+    base = ["+experiment=sam", "env=small_empty"]
+    assert run_name([*base, "trainer.total_steps=5000"], EXCLUDED) == run_name(base, EXCLUDED)  # extendable
+    for free in ("run.progress_bar=false", "run.log_every=7", "run.max_wall_minutes=3", "logger=none"):
+        assert run_name([*base, free], EXCLUDED) == run_name(base, EXCLUDED), free
+    # 1 and 2 torch threads train bit-wise different networks (experiments/determinism)
+    assert run_name([*base, "run.threads=2"], EXCLUDED) != run_name([*base, "run.threads=1"], EXCLUDED)
+    assert run_name([*base, "run.threads=2"], EXCLUDED) != run_name(base, EXCLUDED)
+
+
+def test_run_name_names_the_folder_and_stays_out_of_the_key():
+    assert run_name(["+experiment=sam", "run.name=first_try"], EXCLUDED) == "first_try"
+    assert run_key(["+experiment=sam", "run.name=first_try"], EXCLUDED) == run_key(["+experiment=sam"], EXCLUDED)
 
 
 def test_the_old_spelling_is_what_runs_were_named_before():
@@ -85,10 +124,42 @@ def test_an_existing_old_style_folder_is_kept_so_its_run_resumes(tmp_path):
     overrides, excluded = ["+experiment=sam", "seed=0", "run.threads=1"], ["run.threads"]
     new, old = "experiment-sam__seed-0", "+experiment=sam,seed=0"
     assert run_folder(tmp_path, overrides, excluded) == new  # nothing there: the current name
-    (tmp_path / old).mkdir()
+    _run(tmp_path / old, overrides)
     assert run_folder(tmp_path, overrides, excluded) == old  # only the old folder: resumed there
     (tmp_path / new).mkdir()
     assert run_folder(tmp_path, overrides, excluded) == new  # both: the current one wins
+
+
+def test_a_folder_named_with_its_total_steps_is_found_and_trained_on(tmp_path):
+    """Folders named before total_steps left the name: the one that got furthest takes the longer run."""
+    base = ["+experiment=sam", "env=small_empty"]
+    _run(
+        tmp_path / "env-small_empty__experiment-sam__trainer.total_steps-1000",
+        [*base, "trainer.total_steps=1000"],
+        1000,
+    )
+    _run(
+        tmp_path / "env-small_empty__experiment-sam__trainer.total_steps-3000",
+        [*base, "trainer.total_steps=3000"],
+        3000,
+    )
+    _run(tmp_path / "env-small_empty__experiment-sam__seed-1", [*base, "seed=1"], 4000)  # another run
+    _run(tmp_path / "mine", [*base, "run.name=mine"], 5000)  # a named run is found by its name only
+    longer = [*base, "trainer.total_steps=6000"]
+    assert run_folder(tmp_path, longer, EXCLUDED) == "env-small_empty__experiment-sam__trainer.total_steps-3000"
+    assert run_folder(tmp_path, [*base, "run.threads=1"], EXCLUDED) == "env-small_empty__experiment-sam__run.threads-1"
+
+
+def test_a_folder_holding_another_run_is_refused(tmp_path):
+    folder = tmp_path / "first_try"
+    assert check_run_record(folder, ["+experiment=sam", "run.name=first_try"], EXCLUDED) is None  # claimed
+    record = json.loads((folder / "run.json").read_text())
+    assert record["hash"] == run_hash(["+experiment=sam"], EXCLUDED) and record["overrides"][1] == "run.name=first_try"
+    again = ["+experiment=sam", "run.name=first_try", "trainer.total_steps=9", "run.threads=3"]
+    assert check_run_record(folder, again[:3], EXCLUDED) is None  # the same run, given more steps
+    refused = check_run_record(folder, again, EXCLUDED)  # another thread count: another run
+    assert refused and "holds another run (+experiment=sam run.name=first_try)" in refused
+    assert "another run.name" in refused
 
 
 def _run(folder, overrides, step=5):
@@ -118,7 +189,10 @@ def test_the_default_diffusion_checkpoint_follows_the_network(tmp_path, monkeypa
     assert experiment_default("diffusion", "diffusion") == "lite"
     assert diffusion_checkpoint("lite") == "runs/diffusion/experiment-diffusion/checkpoints/best"
     assert diffusion_checkpoint("paper") == "runs/diffusion/diffusion-paper__experiment-diffusion/checkpoints/best"
-    (tmp_path / "runs" / "diffusion" / "+experiment=diffusion,diffusion=paper").mkdir(parents=True)
+    _run(
+        tmp_path / "runs" / "diffusion" / "+experiment=diffusion,diffusion=paper",
+        ["+experiment=diffusion", "diffusion=paper"],
+    )
     assert diffusion_checkpoint("paper") == "runs/diffusion/+experiment=diffusion,diffusion=paper/checkpoints/best"
 
 
