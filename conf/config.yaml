@@ -27,6 +27,7 @@ eval:
   log_videos: false
   baselines: []  # also evaluate these on the same seeds: random
   overwrite: false  # a re-run shows the results already in eval/step_XXXXXXXX/ (true: evaluates again)
+  workers: auto  # processes playing the episodes, also the periodic evaluation's (auto: one per core; 1: serial)
 
 hydra:
   job:
@@ -39,7 +40,7 @@ hydra:
         # run given a larger trainer.total_steps resumes in its folder and trains on; run.name is the folder
         exclude_keys: [logger, device, run.progress_bar, run.max_wall_minutes, run.log_every, run.name,
           trainer.total_steps, eval.layouts, eval.episodes, eval.seed, eval.videos, eval.log_videos,
-          eval.baselines, eval.overwrite]
+          eval.baselines, eval.overwrite, eval.workers]
   # Deterministic run folders per experiment and overrides: a resubmitted job finds its checkpoints.
   # A multirun job lands in the very folder of the single command with the same overrides
   # (sweep.dir/sweep.subdir = run.dir), so a sweep resumes single runs and vice versa. Hydra resolves

@@ -10,6 +10,8 @@ there are never replaced unless `--overwrite` is given: the default folder is th
 go to a new one beside it (`step_XXXXXXXX-2`, said before the episodes), so evaluating a shipped
 checkpoint leaves its committed results as they are; an `--out` that holds results is refused. An
 evaluation that fails or is stopped part-way leaves the episodes it played in `episodes.partial.csv`.
+The episodes play in `--workers` processes (default: the run's eval.workers, auto: one per core), one
+torch thread each, with the rows a serial run on one torch thread gives (`--workers 1`: in this process).
 """
 
 # The command line only (the docstring above is its --help); the evaluation is herd.evaluation.plan.
@@ -24,6 +26,7 @@ import yaml
 
 from herd.envs import LAYOUTS
 from herd.evaluation.episodes import table
+from herd.evaluation.parallel import resolve_workers
 from herd.evaluation.plan import BASELINES, default_out_dir, evaluate, prepare
 from herd.io.checkpoint import CheckpointError
 from herd.io.threads import add_threads_option, set_threads
@@ -90,9 +93,19 @@ def main(argv: list[str] | None = None) -> None:
         choices=sorted(POLICY_TYPES),
         help="build this registered policy type instead of the checkpoint's policy.type (e.g. q_diffusion)",
     )
+    parser.add_argument(
+        "--workers",
+        help="processes playing the episodes: a count or auto (one per core, at most one per episode; "
+        "default: the run's eval.workers, auto); 1 plays them here",
+    )
     add_threads_option(parser)
     args = parser.parse_args(argv)
-    set_threads(args.threads)
+    if args.workers is not None:
+        try:
+            resolve_workers(args.workers, 1)
+        except ValueError as err:
+            parser.error(f"--{err}")
+    set_threads(args.threads, "--threads")
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be positive, got {args.episodes}")
     if args.videos is not None and args.videos < 0:
@@ -113,6 +126,7 @@ def main(argv: list[str] | None = None) -> None:
             components=components,
             policy_type=args.policy_type,
             fresh=True,  # without --out: results already in the default folder are kept, a new one is used
+            workers=args.workers,
         )
     except (CheckpointError, ValueError, FileExistsError) as err:
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")

@@ -66,48 +66,72 @@ def run_episodes(
     """
     if episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
-    low_level = required_low_level(policy)  # e.g. the greedy heuristic gives paths: low_level=diffusion
-    env = make_env(env_cfg, layout=layout, **({"low_level": low_level} if low_level else {}))
-    bind_env(policy, env)  # policies that act through the world (HeRD's router, the greedy heuristic)
+    env = episode_env(policy, env_cfg, layout)
     env.set_seed(seed)
     env.reset()  # the reference evaluates resets 2..N+1 of the seeded stream
     rows = []
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        for episode in range(episodes):
-            td = env.reset()
-            td["is_init"] = torch.ones(1, dtype=torch.bool)  # a new episode: path policies reseed their noise
-            layout_id = layout_digest(env.world.layout)
-            frames = _Frames(video_dir, video_logger, f"{policy_name}_{layout}_ep{episode:02d}", episode < videos)
-            frames.append(env)
-            totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
-            tracker = EpisodeTracker(env.world)
-            for _ in range(max_steps):
-                td = policy(td)
-                tracker.before_step(td)
-                td = env.step(td)
-                nxt = td["next"]
-                totals["steps"] += 1
-                totals["reward"] += float(nxt["reward"])
-                totals["distance"] += float(nxt["robot_distance"])
-                totals["odometry"] += float(nxt["odometry"])
-                totals["boxes"] = int(nxt["boxes_total"])
-                tracker.after_step(nxt)
-                frames.append(env)
-                if bool(nxt["done"]):
-                    break
-                td = nxt.clone()
-            frames.close(video_step)
-            # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
-            totals["success"] = int(env.world.num_boxes_left == 0)
-            row = {"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals}
-            rows.append({**row, **tracker.columns()})  # new columns after the old: episodes.csv's order stays
-            if on_episode is not None:
-                on_episode()
+    for episode in range(episodes):
+        frames = Frames(video_dir, video_logger, f"{policy_name}_{layout}_ep{episode:02d}", episode < videos)
+        rows.append(play_episode(policy, env, layout, episode, policy_name, max_steps, frames, video_step))
+        if on_episode is not None:
+            on_episode()
     env.close()
     return rows
 
 
-class _Frames:
+def episode_env(policy: Policy, env_cfg: Any, layout: str) -> Any:
+    """The env `policy` plays `layout` in (the low level its modules need), with the policy bound to it."""
+    low_level = required_low_level(policy)  # e.g. the greedy heuristic gives paths: low_level=diffusion
+    env = make_env(env_cfg, layout=layout, **({"low_level": low_level} if low_level else {}))
+    bind_env(policy, env)  # policies that act through the world (HeRD's router, the greedy heuristic)
+    return env
+
+
+def play_episode(
+    policy: Policy,
+    env: Any,
+    layout: str,
+    episode: int,
+    policy_name: str = "policy",
+    max_steps: int = 100_000,
+    frames: Frames | None = None,
+    video_step: int = 0,
+) -> dict[str, Any]:
+    """One greedy episode from the env's next reset; its row (run_episodes' columns, in that order).
+
+    Why apart from run_episodes: a worker process plays single episodes of a stream (herd.evaluation.parallel).
+    """
+    frames = Frames(None, None, "", False) if frames is None else frames
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.reset()
+        td["is_init"] = torch.ones(1, dtype=torch.bool)  # a new episode: path policies reseed their noise
+        layout_id = layout_digest(env.world.layout)
+        frames.append(env)
+        totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
+        tracker = EpisodeTracker(env.world)
+        for _ in range(max_steps):
+            td = policy(td)
+            tracker.before_step(td)
+            td = env.step(td)
+            nxt = td["next"]
+            totals["steps"] += 1
+            totals["reward"] += float(nxt["reward"])
+            totals["distance"] += float(nxt["robot_distance"])
+            totals["odometry"] += float(nxt["odometry"])
+            totals["boxes"] = int(nxt["boxes_total"])
+            tracker.after_step(nxt)
+            frames.append(env)
+            if bool(nxt["done"]):
+                break
+            td = nxt.clone()
+        frames.close(video_step)
+    # success: every box delivered; otherwise the episode ended by inactivity (or max_steps)
+    totals["success"] = int(env.world.num_boxes_left == 0)
+    row = {"policy": policy_name, "layout": layout, "episode": episode, "layout_id": layout_id, **totals}
+    return {**row, **tracker.columns()}  # new columns after the old: episodes.csv's order stays
+
+
+class Frames:
     """Where one episode's frames go: a GIF file, a logger's video (TorchRL VideoRecorder), both or neither."""
 
     def __init__(self, video_dir: Path | None, logger: Any | None, name: str, wanted: bool) -> None:

@@ -5,7 +5,9 @@ herd.train's final evaluation.
 in the checkpoint, its `policy.type`; a component trained elsewhere from `components`), adds the named
 baselines and checks every input, so that nothing fails once episodes have started; `Evaluation.run()`
 then plays every policy on the same layouts (one seeded stream per layout, reference protocol) and writes
-episodes.csv, summary.json and table.md. Results go to one folder per checkpoint,
+episodes.csv, summary.json and table.md, its episodes spread over `workers` processes
+(herd.evaluation.parallel; `auto`: one per core, 1: in this process) with the same rows. Results go to one
+folder per checkpoint,
 `<run>/eval/step_XXXXXXXX/` (`<run>/eval/best_step_XXXXXXXX/` for `best`), or `out_dir`; a folder that
 already holds results is refused unless `overwrite` is given.
 """
@@ -24,6 +26,7 @@ from omegaconf import OmegaConf
 
 from herd.envs import LAYOUTS, resolve_env_config
 from herd.evaluation.episodes import Policy, run_episodes, write_episodes, write_results
+from herd.evaluation.parallel import AUTO, play_parallel, resolve_workers
 from herd.io.checkpoint import resolve_checkpoint
 from herd.io.progress import ProgressBar
 from herd.policies.registry import POLICY_TYPES, load_policy, make_policy, policy_type_of
@@ -118,11 +121,14 @@ class Evaluation:
     out_dir: Path
     overwrite: bool = False
     note: str = ""  # said before the episodes, e.g. that the default folder held results and another is used
+    workers: int | str = AUTO  # processes playing the episodes (auto: min(cores, episodes); 1: this one)
+    max_steps: int = 100_000  # per episode (an episode ends by inactivity long before)
 
     def run(self, progress: bool = True, logger: Any | None = None, step: int = 0) -> dict[str, Any]:
         """Play every policy on every layout (a tqdm bar on stderr), write the results; returns the summary.
 
-        Given a TorchRL logger, the video episodes also go to it (at `step`), as well as to GIFs.
+        Given a TorchRL logger, the video episodes also go to it (at `step`), as well as to GIFs; such an
+        evaluation plays in this process (a logger does not cross to a worker).
         """
         if self.overwrite:  # asked for: no stale episode or GIF of the previous results stays beside the new
             for name in held_results(self.out_dir):
@@ -130,27 +136,45 @@ class Evaluation:
                 shutil.rmtree(path) if path.is_dir() else path.unlink()
         env_cfg = OmegaConf.create(self.config)
         total = len(self.policies) * len(self.layouts) * self.episodes
+        workers = 1 if logger is not None and self.videos else resolve_workers(self.workers, total)
         rows: list[dict[str, Any]] = []
         with (
             ProgressBar(total=total, desc="episodes", unit="ep", disable=not progress, dynamic_ncols=True) as bar,
             _keep_played(rows, self.out_dir),
         ):
-            for name, policy in self.policies.items():
-                for layout in self.layouts:
-                    bar.set_postfix(policy=name, layout=layout)
-                    rows += run_episodes(
-                        policy,
-                        env_cfg,
-                        layout,
-                        self.episodes,
-                        self.seed,
-                        self.out_dir / "videos",
-                        self.videos,
-                        name,
-                        on_episode=lambda: bar.update(1),
-                        video_logger=logger,
-                        video_step=step,
-                    )
+            if workers > 1:
+                bar.set_postfix(workers=workers)
+                play_parallel(
+                    self.policies,
+                    env_cfg,
+                    self.layouts,
+                    self.episodes,
+                    self.seed,
+                    workers,
+                    rows,
+                    self.out_dir / "videos",
+                    self.videos,
+                    self.max_steps,
+                    on_episode=lambda: bar.update(1),
+                )
+            else:
+                for name, policy in self.policies.items():
+                    for layout in self.layouts:
+                        bar.set_postfix(policy=name, layout=layout)
+                        rows += run_episodes(
+                            policy,
+                            env_cfg,
+                            layout,
+                            self.episodes,
+                            self.seed,
+                            self.out_dir / "videos",
+                            self.videos,
+                            name,
+                            self.max_steps,
+                            on_episode=lambda: bar.update(1),
+                            video_logger=logger,
+                            video_step=step,
+                        )
         (self.out_dir / PARTIAL).unlink(missing_ok=True)
         return write_results(rows, self.out_dir)
 
@@ -173,6 +197,7 @@ def prepare(
     components: dict[str, str | Path] | None = None,
     policy_type: str | None = None,
     fresh: bool = False,
+    workers: int | str | None = None,
 ) -> Evaluation:
     """Check everything an evaluation needs; raises ValueError, CheckpointError or FileExistsError.
 
@@ -183,6 +208,7 @@ def prepare(
     `overrides` replaces dotted keys of the stored config (`{"env.controller.stop_rule": "main"}`); the
     default output folder then names them. `components` gives parts of the checkpoint's policy type
     trained elsewhere (`{"diffusion": folder}`); `policy_type` replaces the checkpoint's `policy.type`.
+    `workers` (default: the config's `eval.workers`, else auto) is how many processes play the episodes.
     """
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes must be positive, got {episodes}")
@@ -223,6 +249,8 @@ def prepare(
     if checkpoint is not None and default_folder and seed != PROTOCOL_SEED:
         out_dir = out_dir.with_name(f"{out_dir.name}+eval.seed={seed}")  # as default_out_dir(folder, seed)
     videos = int(ev.get("videos", 0)) if videos is None else videos
+    workers = ev.get("workers", AUTO) if workers is None else workers
+    resolve_workers(workers, 1)  # a bad count fails here, before any episode
     if videos < 0:
         raise ValueError(f"videos must be >= 0, got {videos}")
     out_dir = Path(out_dir or "outputs/eval")
@@ -240,7 +268,8 @@ def prepare(
     for name in baselines:
         policies[name] = make_policy(name, seed=seed)
     # the GIFs an interrupted evaluation left are not results: they are replaced with the rest
-    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, overwrite or interrupted, note)
+    replace = overwrite or interrupted
+    return Evaluation(policies, config, layouts, episodes, seed, videos, out_dir, replace, note, workers)
 
 
 def fresh_folder(taken: Path) -> Path:
@@ -265,6 +294,8 @@ def evaluate(
     overrides: dict[str, Any] | None = None,
     components: dict[str, str | Path] | None = None,
     policy_type: str | None = None,
+    workers: int | str | None = None,
+    max_steps: int | None = None,
 ) -> dict[str, Any]:
     """Run the checkpoint's greedy policy and the named baselines; returns the summary."""
     plan = prepare(
@@ -280,5 +311,8 @@ def evaluate(
         overrides,
         components,
         policy_type,
+        workers=workers,
     )
+    if max_steps is not None:
+        plan.max_steps = int(max_steps)
     return plan.run(progress)

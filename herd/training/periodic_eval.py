@@ -4,6 +4,10 @@ The protocol is the final evaluation's (`run_episodes` over `eval.layouts`, gree
 the stream seed `run.eval_seed`, kept apart from the test seed `eval.seed`, so that `best` is not
 chosen on the episodes it is finally reported on. It must not change training: the global RNG states
 and the network's mode are put back afterwards, and the training env is never touched.
+
+On a CPU the episodes play in `eval.workers` processes (herd.evaluation.parallel; auto: one per core),
+each with a copy of the policy as it is at that step, so the training process's RNGs are not drawn at all
+and the scores are the serial run's on one torch thread; on another device they play here.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from tensordict import TensorDictBase
 from torch import nn
 
 from herd.evaluation.episodes import METRICS, run_episodes
+from herd.evaluation.parallel import AUTO, play_parallel, resolve_workers
 from herd.io.checkpoint import rng_state, set_rng_state
 from herd.policies.q_actor import make_qvalue_actor
 from herd.training.settings import ConfigError
@@ -25,6 +30,10 @@ from herd.training.settings import ConfigError
 def check_options(cfg: Any) -> None:
     """One clear error at start-up for periodic-evaluation options that cannot work."""
     r = cfg.run
+    try:  # the final evaluation's too
+        resolve_workers(cfg.eval.get("workers", AUTO), 1)
+    except ValueError as err:
+        raise ConfigError(f"eval.{err}") from None
     if int(r.eval_every) < 0:
         raise ConfigError(f"run.eval_every must be >= 0 (0: off), got {r.eval_every}")
     if int(r.eval_every) == 0:
@@ -76,6 +85,8 @@ class PeriodicEval:
         self.episodes = int(r.eval_episodes)
         self.seed = int(r.eval_seed)
         self.layouts = [str(layout) for layout in cfg.eval.layouts]
+        units = self.episodes * len(self.layouts)
+        self.workers = resolve_workers(cfg.eval.get("workers", AUTO), units) if device.type == "cpu" else 1
 
     def __call__(self, step: int) -> tuple[dict[str, float], Score]:
         saved, training = rng_state(), self.net.training
@@ -84,9 +95,13 @@ class PeriodicEval:
             if hasattr(module, "row_generators"):
                 module.reset()
         try:
-            rows = []
-            for layout in self.layouts:
-                rows += run_episodes(self.actor, self.cfg, layout, self.episodes, self.seed, policy_name="val")
+            rows: list[dict[str, Any]] = []
+            if self.workers > 1:
+                policies = {"val": self.actor}
+                play_parallel(policies, self.cfg, self.layouts, self.episodes, self.seed, self.workers, rows)
+            else:
+                for layout in self.layouts:
+                    rows += run_episodes(self.actor, self.cfg, layout, self.episodes, self.seed, policy_name="val")
         finally:
             set_rng_state(saved)
             self.net.train(training)
