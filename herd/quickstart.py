@@ -161,23 +161,27 @@ def collect_stage(out: Path, s: Schedule, progress: bool) -> None:
     done.write_text(f"{s.demos} drives attempted into {demos}\n")
 
 
-def steps_text(n: int) -> str:
-    """1500 -> '1.5k', 30199 -> '30k', 75 -> '75': a schedule in a table's method cell."""
-    if n < 1000:
-        return str(n)
-    if n < 10_000:
-        return f"{n / 1000:.1f}".removesuffix(".0") + "k"
-    return f"{round(n / 1000)}k"
+def schedule_text(warmup: int, steps: int, learning: str = "learning") -> str:
+    """'1,500 steps: 500 warm-up + 1,000 learning': what the stage line, its progress bar (whose total
+    counts the warm-up) and the table's row all say, so that none shows another number."""
+    return f"{warmup + steps:,} steps: {warmup:,} warm-up + {steps:,} {learning}"
+
+
+def stage_texts(s: Schedule) -> dict[str, str]:
+    """The schedule of each training stage, in the words of its [i/6] line and of its table row."""
+    return {
+        "sam": schedule_text(s.sam_warmup, s.sam_steps),
+        "diffusion": f"{s.diffusion_steps:,} steps",
+        "herd": schedule_text(s.herd_warmup, s.herd_steps, "fine-tuning"),
+    }
 
 
 def quick_group(out: Path, s: Schedule) -> Group:
     """The runs just trained: their last checkpoints (no periodic evaluation chose a best)."""
     from herd.evaluation.comparison import Group
 
-    labels = {
-        "sam": f"SAM (quick, {steps_text(s.sam_warmup + s.sam_steps)} steps)",
-        "herd": f"HeRD (quick, SAM + {steps_text(s.herd_warmup + s.herd_steps)} steps fine-tuning)",
-    }
+    texts = stage_texts(s)
+    labels = {"sam": f"SAM (quick, {texts['sam']})", "herd": f"HeRD (quick, from SAM, {texts['herd']})"}
     note = f"Quick rows: the runs this command trained ({out / 'sam'}, {out / 'herd'}), their last checkpoints."
     return Group("quick", [out / "sam", out / "herd"], labels, which="last", curves=True, note=note)
 
@@ -235,11 +239,12 @@ def run(out: Path, schedule: Schedule, progress: bool = True, with_shipped: bool
 
     overrides = stage_overrides(out, schedule)
     times: dict[str, float] = {}
+    texts = stage_texts(schedule)
     steps = [
-        ("sam", f"train the high level: SAM on {LAYOUT}, {schedule.sam_steps} steps after the warm-up"),
+        ("sam", f"train the high level: SAM on {LAYOUT}, {texts['sam']}"),
         ("demos", f"collect {schedule.demos} scripted demonstrations"),
-        ("diffusion", f"train the diffusion low level, {schedule.diffusion_steps} steps"),
-        ("herd", f"fine-tune HeRD from the SAM Q-network with the diffusion low level, {schedule.herd_steps} steps"),
+        ("diffusion", f"train the diffusion low level, {texts['diffusion']}"),
+        ("herd", f"fine-tune HeRD from the SAM Q-network with the diffusion low level, {texts['herd']}"),
     ]
     for i, (name, what) in enumerate(steps, 1):
         print(f"[{i}/6] {what} -> {out / name}", flush=True)
@@ -310,6 +315,9 @@ def main(argv: list[str] | None = None) -> None:
     schedule = SCHEDULES[args.schedule].scaled(args.scale)
     if args.episodes is not None:
         schedule = replace(schedule, episodes=args.episodes)
+    from herd.io.threads import set_threads
+
+    set_threads(1)  # as the stages train (COMMON): the evaluations here too, when the stages are already done
     started = time.perf_counter()
     run(args.out, schedule, progress=not args.no_progress, with_shipped=not args.no_shipped)
     print(f"quick start done in {(time.perf_counter() - started) / 60:.1f} min; results in {args.out / 'results'}")

@@ -8,6 +8,7 @@ of the shipped checkpoints, so that the quick and the shipped rows are one check
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -26,7 +27,8 @@ def test_the_quickstart_runs_every_stage_and_a_rerun_skips_them(tmp_path):
     for stage in ("[1/6]", "[2/6]", "[3/6]", "[4/6]", "[5/6]", "[6/6]"):
         assert stage in first.stdout
     table = (out / "results" / "table1.md").read_text()
-    assert "| SAM (quick, 15 steps) | SmallEmpty |" in table and "| HeRD (quick, SAM + 5 steps fine-tuning) |" in table
+    assert "| SAM (quick, 15 steps: 5 warm-up + 10 learning) | SmallEmpty |" in table
+    assert "| HeRD (quick, from SAM, 5 steps: 1 warm-up + 4 fine-tuning) |" in table
     assert all(row in table for row in SHIPPED_ROWS) and all(row in first.stdout for row in SHIPPED_ROWS)
     assert "curves.png not written" in first.stdout  # 15 SAM steps end no training episode: nothing to draw
     assert len(list(out.glob("*/eval/*/videos/*.gif"))) == 2  # one per quick policy
@@ -66,9 +68,12 @@ def test_one_table_holds_quick_shipped_and_paper_rows_on_the_same_rooms(
     result = quickstart.run(out, quickstart.Schedule(episodes=1), progress=False)
     printed = capsys.readouterr().out
     written = (out / "results" / "table1.md").read_text()
+    # each stage line says the number its row (and its progress bar's total, warm-up included) says
+    assert "[1/6] train the high level: SAM on small_empty, 1,500 steps: 500 warm-up + 1,000 learning ->" in printed
+    assert "diffusion low level, 500 steps: 100 warm-up + 400 fine-tuning ->" in printed
     for text in (printed, written):
-        assert "| SAM (quick, 1.5k steps) | SmallEmpty |" in text
-        assert "| HeRD (quick, SAM + 500 steps fine-tuning) |" in text
+        assert "| SAM (quick, 1,500 steps: 500 warm-up + 1,000 learning) | SmallEmpty |" in text
+        assert "| HeRD (quick, from SAM, 500 steps: 100 warm-up + 400 fine-tuning) |" in text
         assert all(row in text for row in SHIPPED_ROWS)
         assert "| paper boxes |" in text and "| 9.90 ± 0.30 |" in text and "| 115 ± 23 |" in text  # the paper's
     assert "Shipped rows: the repository's committed checkpoints" in written
@@ -85,12 +90,24 @@ def test_one_table_holds_quick_shipped_and_paper_rows_on_the_same_rooms(
     printed = capsys.readouterr().out
     assert "kept from" in printed and "evaluating on" not in printed  # the quick evaluations are reused
     assert "(shipped" not in (out / "results" / "table1.md").read_text()
-    assert "| SAM (quick, 1.5k steps) |" in printed and "(shipped" not in printed.split("### Table I")[1]
+    assert (
+        "| SAM (quick, 1,500 steps: 500 warm-up + 1,000 learning) |" in printed
+        and "(shipped" not in printed.split("### Table I")[1]
+    )
 
 
 def test_the_schedules_and_their_labels():
-    assert quickstart.steps_text(75) == "75" and quickstart.steps_text(1500) == "1.5k"
-    assert quickstart.steps_text(2000) == "2k" and quickstart.steps_text(30_199) == "30k"
+    s = quickstart.Schedule()
+    texts = quickstart.stage_texts(s)
+    assert texts == {
+        "sam": "1,500 steps: 500 warm-up + 1,000 learning",
+        "diffusion": "300 steps",
+        "herd": "500 steps: 100 warm-up + 400 fine-tuning",
+    }
+    for name, overrides in quickstart.stage_overrides(Path("qs"), s).items():  # the bar's total is the same
+        value = {o.split("=")[0]: o.split("=", 1)[1] for o in overrides}
+        bar_total = int(value["trainer.total_steps"]) + int(value.get("trainer.learning_starts", 0))
+        assert texts[name].startswith(f"{bar_total:,} steps"), name
     assert quickstart.SCHEDULES["fast"] == quickstart.Schedule()
     assert quickstart.Schedule().scaled(0.01).episodes == quickstart.Schedule().episodes
     issue11 = quickstart.SCHEDULES["issue11"]
