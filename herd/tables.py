@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from herd.evaluation.iqm_table import write_iqm
 from herd.evaluation.paper_tables import ENVIRONMENTS, EXPERIMENTS, PROG, TablesError, make_tables
 from herd.evaluation.paper_tables import __doc__ as TABLES_DOC
 from herd.io.threads import add_threads_option, set_threads
@@ -71,6 +72,12 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="add Bench-Push's success rate, efficiency and effort columns (default: the paper's columns)",
     )
+    parser.add_argument(
+        "--iqm",
+        action="store_true",
+        help="also iqm.md / iqm.csv: each method's interquartile mean over training runs and environments "
+        "with a 95%% stratified-bootstrap interval (rliable's few-seed estimate)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     add_threads_option(parser)
     args = parser.parse_args(argv)
@@ -91,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
     if not runs:
         parser.exit(1, f"{PROG}: error: none of the {len(skipped)} folder(s) given holds a checkpoint\n")
     try:
-        make_tables(
+        pooled = make_tables(
             runs,
             args.out,
             args.episodes,
@@ -106,6 +113,9 @@ def main(argv: list[str] | None = None) -> None:
         )
     except TablesError as err:  # one line, as herd.evaluate reports a bad checkpoint
         parser.exit(1, f"{PROG}: error: {' '.join(str(err).split())}\n")
+    if args.iqm:
+        print("\n" + write_iqm(pooled, args.out, args.episodes))
+        print(f"written to {args.out}: iqm.md, iqm.csv")
 
 
 if __name__ == "__main__":
