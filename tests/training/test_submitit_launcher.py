@@ -56,8 +56,11 @@ def test_a_submitit_local_sweep_trains_every_job_in_its_run_folder(tmp_path):
     logs = sorted((runs / ".submitit").glob("*/*_0_log.out"))
     assert len(logs) == len(SEEDS), out.stdout + out.stderr
     results = [r for log in logs for r in _results(log)]
-    items = [item.removeprefix("+").replace("=", "-") for item in NAMED]  # herd/io/run_names.py's spelling
-    folders = {runs / "sam" / "__".join(sorted((*items, f"seed-{seed}"))): seed for seed in SEEDS}
+    from herd.io.run_names import run_name
+    from herd.training.run_folder import name_free_keys
+
+    named = {seed: run_name([*NAMED, f"seed={seed}", *UNNAMED], name_free_keys()) for seed in SEEDS}
+    folders = {runs / "sam" / name: seed for seed, name in named.items()}  # the single command's names
     assert sorted(r["run_dir"] for r in results) == sorted(map(str, folders))  # the single command's folders
     for result in results:
         assert result["finished"] and result["resumed_from"] is None and result["frames"] == 15

@@ -30,10 +30,6 @@ NAMED = (
     "run.log_every=1",
     "trainer.lr=1e-2",  # a multirun job spells it 0.01: the folder must still be the single command's
 )
-# how the folder names them (herd/io/run_names.py): canonical values, `key-value` joined by `__`, sorted
-FOLDER_ITEMS = tuple(
-    "trainer.lr-0.01" if item == "trainer.lr=1e-2" else item.removeprefix("+").replace("=", "-") for item in NAMED
-)
 UNNAMED = ("eval.episodes=0", "logger=csv", "run.progress_bar=false", "run.threads=1")  # 2 jobs, 2 cores
 LAUNCHER = ("hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
 ENV = {**os.environ, "RL_LOGGING_LEVEL": "WARNING", "WANDB_MODE": "disabled"}
@@ -90,7 +86,10 @@ def _folders(runs: Path) -> set[str]:
 def test_a_joblib_multirun_shares_the_single_commands_run_folders_and_resumes_them(tmp_path):
     runs = tmp_path / "runs"
     # the folder the single command names: runs/<name>/<its overrides, canonical and sorted>
-    folder = {seed: runs / "sam" / "__".join(sorted((*FOLDER_ITEMS, f"seed-{seed}"))) for seed in SEEDS}
+    from herd.io.run_names import run_name  # the single command's name (canonical: 1e-2 is 0.01)
+    from herd.training.run_folder import name_free_keys
+
+    folder = {seed: runs / "sam" / run_name([*NAMED, f"seed={seed}", *UNNAMED], name_free_keys()) for seed in SEEDS}
     expected = {path.name for path in folder.values()}
 
     first = _sweep(tmp_path, "run.max_wall_minutes=1e-9")
