@@ -24,6 +24,7 @@ from herd.envs import make_env
 from herd.evaluation.episode_tracker import DIAGNOSTIC_COLUMNS, EpisodeTracker
 from herd.evaluation.task_metrics import TASK_COLUMNS
 from herd.policies.binding import bind_env, required_low_level
+from herd.world.overlay import with_stats
 from herd.world.render import VideoWriter
 
 Policy = Callable[[TensorDictBase], TensorDictBase]
@@ -106,8 +107,8 @@ def play_episode(
         td = env.reset()
         td["is_init"] = torch.ones(1, dtype=torch.bool)  # a new episode: path policies reseed their noise
         layout_id = layout_digest(env.world.layout)
-        frames.append(env)
         totals = {"boxes": 0, "distance": 0.0, "odometry": 0.0, "steps": 0, "reward": 0.0}
+        frames.append(env, totals)
         tracker = EpisodeTracker(env.world)
         for _ in range(max_steps):
             td = policy(td)
@@ -120,7 +121,7 @@ def play_episode(
             totals["odometry"] += float(nxt["odometry"])
             totals["boxes"] = int(nxt["boxes_total"])
             tracker.after_step(nxt)
-            frames.append(env)
+            frames.append(env, totals)
             if bool(nxt["done"]):
                 break
             td = nxt.clone()
@@ -142,10 +143,14 @@ class Frames:
         if wanted and logger is not None:
             self.recorder = VideoRecorder(logger, tag=f"video/{name}", in_keys=["pixels"], fps=4)
 
-    def append(self, env: Any) -> None:
+    def append(self, env: Any, totals: dict[str, Any] | None = None) -> None:
+        """The env's frame, with the episode's `totals` so far (step, boxes, distance) in a strip above it."""
         if self.writer is None and self.recorder is None:
             return
         frame = env.render()  # (H, W, 3) uint8
+        if totals is not None:
+            t = totals
+            frame = with_stats(frame, t["steps"], t["boxes"], t["distance"], env.world.layout.num_boxes, t["odometry"])
         if self.writer is not None:
             self.writer.append(frame)
         if self.recorder is not None:
