@@ -23,7 +23,7 @@ FORMAT = "herd-demonstrations"
 SCHEMA_VERSION = 1
 STATE_DIM = 24
 OVERHEAD_SHAPE = (96, 96)
-SOURCES = ("scripted", "teleop")
+SOURCES = ("avoid", "scripted", "strategic", "teleop")  # herd.collect.DEMONSTRATORS
 
 # name -> (shape of one demonstration's entry, numpy dtype); `checksum` is CRC-32 over the others.
 FIELDS: dict[str, tuple[tuple[int, ...], str]] = {

@@ -370,47 +370,68 @@ class ScriptedDemonstrator:
         watch = DriveWatch(world)
         rec = MotionRecorder(spacing=cfg.record_spacing, overhead=cfg.overhead, on_point=watch)
         shortest = world.planner.shortest_path(start, goal, True)
-        info: dict[str, Any] = {
-            "shortest_length": float(np.hypot(*np.diff(shortest, axis=0).T).sum()),
-            "planned_length": 0.0,
-            "odometry": 0.0,
-            "collision": False,
-            "physics_steps": 0,
-            "plans": 0,
-            "stop_reasons": [],
-            "boxes_delivered": 0,
-        }
-        reached = bool(np.hypot(*(start - goal)) < cfg.reach)  # already there: a teleoperator would not move
+        info = new_drive_info(float(np.hypot(*np.diff(shortest, axis=0).T).sum()))
+        reached = self.drive_to(world, goal, rec, info)
+        info.update(watch.finish(world))
+        info.setdefault("goal_reachable", True)
+        info["reached"] = reached
+        return recorded_drive(world, goal, rec, info)
+
+    def drive_to(self, world: BoxDeliveryWorld, goal: np.ndarray, rec: MotionRecorder | None, info: dict) -> bool:
+        """Plan and step toward `goal`, replanning where the robot stopped short (heuristic 5); whether it
+        ended within reach. Adds to `info`'s counters (plans, planned_length, odometry, ...); also the last
+        part of a strategic drive (herd.data.strategic_demonstrator)."""
+        cfg = self.config
+        reached = bool(np.hypot(*(world.robot_pose[:2] - goal)) < cfg.reach)  # already there: no move
         for _ in range(0 if reached else cfg.max_replans + 1):
             path, reaches = self.plan(world, goal)
             info.setdefault("goal_reachable", reaches)  # a safe final approach exists (heuristic 4)
             if float(np.hypot(*np.diff(path, axis=0).T).sum()) < 1e-3:  # nowhere nearer to go
                 break
             r = world.step(path=path, recorder=rec)
-            info["plans"] += 1
-            info["planned_length"] += float(np.hypot(*np.diff(path, axis=0).T).sum())
-            info["odometry"] += r.odometry
-            info["collision"] |= bool(r.collision or r.collision_any)
-            info["physics_steps"] += r.physics_steps
-            info["stop_reasons"].append(r.stop_reason)
-            info["boxes_delivered"] += r.boxes_delivered
+            add_step(info, r, path)
             reached = bool(np.hypot(*(world.robot_pose[:2] - goal)) < cfg.reach)
             if reached or not reaches or r.terminated or r.truncated:
                 break
-        info.update(watch.finish(world))
-        info.setdefault("goal_reachable", True)
-        info["reached"] = reached
-        positions = [*rec.positions, goal]
-        states = [*rec.states, world.low_dim_state()]
-        overhead = np.stack([*rec.overhead, world.overhead_channel()]) if cfg.overhead else None
-        return Drive(
-            positions=np.array(positions),
-            states=np.array(states),
-            goal=goal,
-            overhead=overhead,
-            reached=reached,
-            info=info,
-        )
+        return reached
+
+
+def recorded_drive(world: BoxDeliveryWorld, goal: np.ndarray, rec: MotionRecorder, info: dict) -> Drive:
+    """The Drive of a finished drive: the recorded points, then the goal with the state at the end."""
+    overhead = np.stack([*rec.overhead, world.overhead_channel()]) if rec.keep_overhead else None
+    return Drive(
+        positions=np.array([*rec.positions, goal]),
+        states=np.array([*rec.states, world.low_dim_state()]),
+        goal=goal,
+        overhead=overhead,
+        reached=bool(info["reached"]),
+        info=info,
+    )
+
+
+def add_step(info: dict, r: Any, path: np.ndarray) -> None:
+    """Count one world step of a drive into its info (plans, planned length, odometry, collisions, ...)."""
+    info["plans"] += 1
+    info["planned_length"] += float(np.hypot(*np.diff(path, axis=0).T).sum())
+    info["odometry"] += r.odometry
+    info["collision"] |= bool(r.collision or r.collision_any)
+    info["physics_steps"] += r.physics_steps
+    info["stop_reasons"].append(r.stop_reason)
+    info["boxes_delivered"] += r.boxes_delivered
+
+
+def new_drive_info(shortest_length: float) -> dict[str, Any]:
+    """The counters every scripted drive's info starts from."""
+    return {
+        "shortest_length": shortest_length,
+        "planned_length": 0.0,
+        "odometry": 0.0,
+        "collision": False,
+        "physics_steps": 0,
+        "plans": 0,
+        "stop_reasons": [],
+        "boxes_delivered": 0,
+    }
 
 
 def hull_static_gap(world: BoxDeliveryWorld) -> float:
