@@ -15,11 +15,12 @@ FILTER := sed '/is ignored/d'
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	# the CPU wheel first and pinned exactly, so nothing can pull a CUDA build
+	# the CPU wheel first and pinned exactly, so nothing can pull a CUDA build; its version is read from its
+	# metadata (torch imported before numpy warns), and torch imported, at that version, once numpy is in
 	$(PIP) torch==2.13.0 2>&1 | $(FILTER)
-	$(BIN)/python -c "import torch; assert torch.__version__.startswith('2.13.0'), torch.__version__"
+	$(BIN)/python -c "from importlib.metadata import version; v = version('torch'); assert v.startswith('2.13.0'), v"
 	$(PIP) -e . 2>&1 | $(FILTER)
-	$(BIN)/python -c "import herd, torchrl, pymunk"
+	$(BIN)/python -c "import torch, herd, torchrl, pymunk; assert torch.__version__.startswith('2.13.0'), torch.__version__"
 	touch $@
 
 $(DEVSTAMP): $(STAMP)

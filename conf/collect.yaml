@@ -19,6 +19,7 @@ keep_unreached: false  # store drives that ended without reaching the goal (thei
 drives_per_reset: 50  # a fresh room after this many drives (null: only when the room's episode ends)
 chunk_size: 256  # demonstrations per memmap chunk on disk
 progress_bar: true
+threads: auto  # torch CPU threads: auto (one per process), N, or 0 (torch's default)
 
 env:
   inactivity_cutoff: 10000  # reference demonstration setting: a room is not ended for inactivity

@@ -285,13 +285,19 @@ def run(cfg: Any, **factories: Any) -> int:
 
 
 def main() -> None:
-    """The command (`python -m herd.collect`, `herd-collect`): a typo'd key is named with the closest valid
-    ones first (Hydra would suggest adding it with `+`), then Hydra's main."""
+    """The command (`python -m herd.collect`, `herd-collect`): herd's --help page, a typo'd key or option
+    named with the closest valid ones (Hydra would suggest adding a key with `+`), then Hydra's main."""
     import hydra
 
-    from herd.io.override_typos import exit_on_unknown_keys
+    from herd.io.override_typos import exit_on_override_typos
 
-    exit_on_unknown_keys(PROG, "collect")
+    known, _ = get_args_parser().parse_known_args(sys.argv[1:])
+    if known.help:
+        from herd.training.cli_help import collect_help_text
+
+        print(collect_help_text(DEMONSTRATORS))
+        return
+    exit_on_override_typos(PROG, "collect")
 
     @hydra.main(version_base="1.3", config_path="../conf", config_name="collect")
     def _main(cfg) -> None:
@@ -301,6 +307,10 @@ def main() -> None:
 
     _main()
 
+    from hydra._internal.utils import get_args_parser
 
 if __name__ == "__main__":
     main()
+        from herd.io.threads import set_threads
+
+        set_threads(cfg.threads, "threads")  # auto: one per process (the Q policy of checkpoint= runs on torch)

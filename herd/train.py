@@ -364,7 +364,7 @@ def cli() -> None:
     closest valid ones (Hydra would suggest adding it with `+`), then Hydra's main."""
     from hydra._internal.utils import get_args_parser
 
-    from herd.io.override_typos import exit_on_unknown_keys
+    from herd.io.override_typos import exit_on_override_typos
 
     argv = sys.argv[1:]  # what Hydra's main reads too
     known, _ = get_args_parser().parse_known_args(argv)
@@ -373,7 +373,7 @@ def cli() -> None:
 
         print(help_text())
         return
-    exit_on_unknown_keys(PROG, "config", argv)
+    exit_on_override_typos(PROG, "config", argv)
     main()
 
 

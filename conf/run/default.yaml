@@ -1,5 +1,5 @@
 # Run infrastructure, shared by every trainer (schema: herd/training/settings.py RunSettings).
-threads: 0  # torch CPU threads (0: torch's default; 1 is steadier when other jobs share the cores)
+threads: auto  # torch CPU threads: auto (one per process, steady when jobs share the cores), N, or 0 (torch's default)
 num_envs: 1  # > 1: a ParallelEnv of that many workers
 checkpoint_every: 6000  # env steps
 log_every: 100  # env steps

@@ -30,7 +30,9 @@ from herd.io.run_names import FREE_ON_RESUME, renamed_run
 
 _log = logging.getLogger(__name__)
 
-CONFIG_YAML = Path(__file__).resolve().parents[2] / "conf" / "config.yaml"  # <repo>/herd/io/checkpoint.py
+REPO = Path(__file__).resolve().parents[2]  # <repo>/herd/io/checkpoint.py
+CONFIG_YAML = REPO / "conf" / "config.yaml"
+SHIPPED_ROOT = "experiments"  # the repository's committed runs; shipped configs name them relative to the repo
 
 
 def run_free_keys(config_yaml: Path = CONFIG_YAML) -> tuple[str, ...]:
@@ -249,13 +251,23 @@ def last_pointer_target(pointer: Path) -> str | None:
     return pointer.read_text().strip() if pointer.is_file() else None
 
 
+def shipped_path(path: str | os.PathLike) -> Path:
+    """A relative `experiments/...` path from the repository when the working folder has none: a shipped
+    checkpoint (and the ones its config names, such as HeRD's diffusion low level) loads from any folder."""
+    path = Path(path)
+    if not path.is_absolute() and path.parts[:1] == (SHIPPED_ROOT,) and not path.exists() and (REPO / path).exists():
+        return REPO / path
+    return path
+
+
 def resolve_checkpoint(path: str | os.PathLike) -> Path:
     """A step folder from a run folder, its checkpoints folder, `last` or a step or `best` folder itself.
 
     A path through a run folder of the old spelling (`runs/sam/+experiment=sam`) finds that run under its
     current name too (herd.io.run_names), so configs and scripts written before the rename keep working.
+    A relative path into the repository's `experiments/` is found from any working folder (shipped_path).
     """
-    path = Path(path)
+    path = shipped_path(path)
     if path.name == "last" and (path.is_symlink() or path.is_file()):
         # the checkpoints folder's latest(): the step by its own name, with its fallback after a kill
         return resolve_checkpoint(path.parent)

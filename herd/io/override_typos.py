@@ -1,15 +1,19 @@
-"""A command-line override of a key the config lacks, caught before Hydra suggests the wrong fix.
+"""Command-line overrides that name no key or no option, caught before Hydra answers with the wrong fix.
 
 For `trainer.totl_steps=5` Hydra says "To append to your config use +trainer.totl_steps=5", which would
-add a key no code reads. `unknown_keys` composes the config as the command would (sweeps at their first
-value, `hydra.*` left to Hydra) and, when an override names no key, returns one line naming the closest
-valid keys instead; `exit_on_unknown_keys` is what the Hydra CLIs (herd.train, herd.collect) call first.
-Anything else that fails is left to Hydra, which reports it as before.
+add a key no code reads; for `+experiment=sma` it prints a dozen lines listing the private `_herd_base`
+and no suggestion; for `hydra/launcher=joblib` without the `sweep` extra it cannot find the launcher and
+does not say why. `unknown_options` checks each group override (every value of a sweep) against the
+group's files, and the launchers against what is installed; `unknown_keys` composes the config as the
+command would (sweeps at their first value, `hydra.*` left to Hydra) and names the closest valid keys.
+Each returns one line; `exit_on_override_typos` is what the Hydra CLIs (herd.train, herd.collect) call
+first. Anything else that fails is left to Hydra, which reports it as before.
 """
 
 from __future__ import annotations
 
 import difflib
+import importlib.util
 import re
 import sys
 from collections.abc import Sequence
@@ -18,6 +22,107 @@ from typing import Any
 
 CONF = Path(__file__).resolve().parents[2] / "conf"  # <repo>/herd/io/override_typos.py
 _COULD_NOT = re.compile(r"^Could not override '([^']+)'")  # an override of the command line, not of a config file
+SWEEP_EXTRA = "pip install -e '.[sweep]'"
+# hydra/launcher=NAME options that a plugin of the `sweep` extra provides, and that plugin's module
+PLUGIN_LAUNCHERS = {
+    "joblib": "hydra_plugins.hydra_joblib_launcher",
+    "submitit_local": "hydra_plugins.hydra_submitit_launcher",
+    "submitit_slurm": "hydra_plugins.hydra_submitit_launcher",
+}
+
+
+def installed(module: str) -> bool:
+    """Whether `module` can be imported, without importing it. False too when a parent package is missing:
+    find_spec of a dotted name imports the parent and raises when that is absent (no hydra_plugins)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def public_options(group: Path) -> list[str]:
+    """A config group's options, without the private ones (`_world`, `_herd_base`: parts others include)."""
+    return sorted(p.stem for p in group.glob("*.yaml") if not p.stem.startswith("_"))
+
+
+def launcher_plugin(name: str, config_dir: Path = CONF) -> str | None:
+    """The plugin launcher `hydra/launcher=name` runs on: itself, the one a preset of conf/hydra/launcher/
+    builds on (`local` on submitit_local), or None (Hydra's basic launcher, or no launcher of that name)."""
+    if name in PLUGIN_LAUNCHERS:
+        return name
+    preset = config_dir / "hydra" / "launcher" / f"{name}.yaml"
+    if preset.is_file():
+        import yaml
+
+        for entry in yaml.safe_load(preset.read_text()).get("defaults") or []:
+            if isinstance(entry, str) and entry in PLUGIN_LAUNCHERS:
+                return entry
+    return None
+
+
+def launcher_options(config_dir: Path = CONF) -> list[str]:
+    """Every name hydra/launcher= takes here: Hydra's basic, the sweep extra's plugins, conf/'s presets."""
+    return ["basic", *PLUGIN_LAUNCHERS, *public_options(config_dir / "hydra" / "launcher")]
+
+
+def _group_values(override: Any) -> list[str]:
+    """The options a group override selects: each value of a sweep, else its one value (none for `~group`)."""
+    if override.is_delete():
+        return []
+    if override.is_sweep_override():
+        return [str(v) for v in override.sweep_string_iterator()]
+    value = override.value()
+    return [] if value is None else [str(value)]
+
+
+def closest_options(value: str, options: Sequence[str]) -> list[str]:
+    """The options `value` most likely meant: the closest (difflib) and any about as close (within 0.1)."""
+    scored = sorted(((difflib.SequenceMatcher(None, value, o).ratio(), o) for o in options), reverse=True)
+    return [o for score, o in scored if score >= max(0.5, scored[0][0] - 0.1)] if scored else []
+
+
+def _option_problem(typed: str, group: str, value: str, options: list[str]) -> str:
+    close = closest_options(value, options)
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    return f"{typed}: {group} has no option {value}{hint} ({group}: {', '.join(options)})"
+
+
+def _launcher_problem(typed: str, value: str, config_dir: Path) -> str | None:
+    plugin = launcher_plugin(value, config_dir)
+    if plugin is not None:
+        if installed(PLUGIN_LAUNCHERS[plugin]):
+            return None
+        via = "" if plugin == value else f" (it runs on {plugin})"
+        return f"{typed}: the {value} launcher{via} needs the sweep extra: {SWEEP_EXTRA}"
+    options = launcher_options(config_dir)
+    return None if value in options else _option_problem(typed, "hydra/launcher", value, options)
+
+
+def unknown_options(overrides: Sequence[str], config_dir: Path = CONF) -> str | None:
+    """One line for the group overrides that select an option the group lacks (`+experiment=sma`,
+    `env=small_empty,small_emtpy`), with the closest public options (difflib), and for a launcher whose
+    plugin is not installed, with the install command; None when every option exists."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(list(overrides))
+    except HydraException:
+        return None  # Hydra reports a malformed override itself
+    problems = []
+    for override in parsed:
+        group = override.key_or_group
+        try:
+            values = _group_values(override)
+        except (HydraException, ValueError):
+            continue
+        if group == "hydra/launcher":
+            problems += [p for v in values if (p := _launcher_problem(override.input_line, v, config_dir))]
+        elif not group.startswith("hydra") and (config_dir / group).is_dir():
+            every = {p.stem for p in (config_dir / group).glob("*.yaml")}  # a private one, asked for, is Hydra's
+            public = public_options(config_dir / group)
+            problems += [_option_problem(override.input_line, group, v, public) for v in values if v not in every]
+    return "; ".join(problems) or None
 
 
 def _first_values(overrides: Sequence[str]) -> list[str] | None:
@@ -110,8 +215,9 @@ def unknown_keys(overrides: Sequence[str], config_name: str, config_dir: Path = 
     return "; ".join(parts)
 
 
-def exit_on_unknown_keys(prog: str, config_name: str, argv: Sequence[str] | None = None) -> None:
-    """Exit with one error line (status 1, as Hydra's errors; no traceback) when an override names no key.
+def exit_on_override_typos(prog: str, config_name: str, argv: Sequence[str] | None = None) -> None:
+    """Exit with one error line (status 1, as Hydra's errors; no traceback) when an override names no
+    option of its group (or a launcher that is not installed) or no key.
 
     Called before Hydra parses the command, so no run folder is made. Commands that read another config
     (`--config-name`, `--config-dir`, `--config-path`) or only print Hydra's pages are left to Hydra.
@@ -126,7 +232,7 @@ def exit_on_unknown_keys(prog: str, config_name: str, argv: Sequence[str] | None
         return
     if args.help or args.hydra_help or args.info or args.shell_completion or not args.overrides:
         return
-    message = unknown_keys(args.overrides, config_name)
+    message = unknown_options(args.overrides) or unknown_keys(args.overrides, config_name)
     if message:
         print(f"{prog}: error: {message}", file=sys.stderr)
         sys.exit(1)

@@ -118,7 +118,7 @@ class DiffusionTrainer(RunLogger):
         self.check(cfg)
         t, d = cfg.trainer, cfg.diffusion
         self.device = resolve_device(cfg.device)
-        set_threads(int(cfg.run.threads))
+        set_threads(cfg.run.threads, "run.threads")
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         split = {"val_fraction": float(t.val_fraction), "max_train_episodes": t.max_train_episodes}

@@ -43,12 +43,22 @@ def non_negative(*names: str):
 
     return check
 
+def _threads_problems(threads: int | str) -> list[str]:
+    from herd.io.threads import thread_count
+
+    try:
+        thread_count(threads)
+    except ValueError as err:
+        return [str(err)]
+    return []
+
+
 
 @dataclass
 class RunSettings:
     """Run infrastructure shared by every trainer (`run.*`)."""
 
-    threads: int  # torch CPU threads (0: torch's default)
+    threads: int | str  # torch CPU threads: auto (one per process), N, or 0 (torch's default); herd.io.threads
     num_envs: int  # > 1: a ParallelEnv of that many workers
     checkpoint_every: int  # env steps (or trainer steps) between checkpoints
     log_every: int  # steps between logged scalars
@@ -69,7 +79,8 @@ class RunSettings:
 
     CHECKS = (
         positive("num_envs", "checkpoint_every", "log_every"),
-        non_negative("threads", "eval_every", "learner_threads"),
+        non_negative("eval_every", "learner_threads"),
+        lambda s: _threads_problems(s.threads),
         lambda s: [] if s.collector in COLLECTORS else [f"collector must be one of {COLLECTORS}, got {s.collector!r}"],
         lambda s: (
             []
