@@ -288,6 +288,7 @@ def main() -> None:
     """The command (`python -m herd.collect`, `herd-collect`): herd's --help page, a typo'd key or option
     named with the closest valid ones (Hydra would suggest adding a key with `+`), then Hydra's main."""
     import hydra
+    from hydra._internal.utils import get_args_parser
 
     from herd.io.override_typos import exit_on_override_typos
 
@@ -301,16 +302,15 @@ def main() -> None:
 
     @hydra.main(version_base="1.3", config_path="../conf", config_name="collect")
     def _main(cfg) -> None:
+        from herd.io.threads import set_threads
+
+        set_threads(cfg.threads, "threads")  # auto: one per process (the Q policy of checkpoint= runs on torch)
         code = run(cfg)
         if code:
             sys.exit(code)
 
     _main()
 
-    from hydra._internal.utils import get_args_parser
 
 if __name__ == "__main__":
     main()
-        from herd.io.threads import set_threads
-
-        set_threads(cfg.threads, "threads")  # auto: one per process (the Q policy of checkpoint= runs on torch)
