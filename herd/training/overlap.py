@@ -83,6 +83,30 @@ def share_optimizer_state(optimizer: torch.optim.Optimizer) -> None:
                     state["momentum_buffer"] = torch.zeros_like(p, memory_format=torch.preserve_format)
 
 
+def _shared_empty(shape: torch.Size, dtype: torch.dtype) -> torch.Tensor:
+    """An uninitialised tensor in shared memory whose pages are committed only once written."""
+    if not hasattr(torch.UntypedStorage, "_new_shared"):  # what share_memory_() itself uses, in torch 2.x
+        return torch.empty(shape, dtype=dtype).share_memory_()
+    nbytes = shape.numel() * torch.empty((), dtype=dtype).element_size()
+    return torch.empty(0, dtype=dtype).set_(torch.UntypedStorage._new_shared(nbytes), 0, shape)
+
+
+def share_filled_rows(storage: TensorDictBase, filled: int) -> None:
+    """Move the replay storage's tensors into shared memory, copying only the first `filled` rows.
+
+    Sending the storage to the learner would otherwise share it with share_memory_(), which copies, and so
+    commits, the whole capacity at once (703 MB of shared memory for 10,000 transitions after a 1,000-step
+    warm-up); this way shared memory grows with the rows written, as the synchronous loop's memory does.
+    """
+    for key in list(storage.keys(include_nested=True, leaves_only=True)):
+        old = storage.get(key)
+        if old.is_shared():
+            continue
+        new = _shared_empty(old.shape, old.dtype)
+        new[:filled] = old[:filled]
+        storage.set(key, new)
+
+
 class LearnerProcess:
     """One learner process, started on the first `submit`; at most one round of updates in flight."""
 
@@ -98,6 +122,7 @@ class LearnerProcess:
         storage = self.buffer.storage._storage  # LazyTensorStorage's TensorDict, allocated by the warm-up
         if storage is None:
             raise RuntimeError("the replay buffer is empty: the learner starts after the first transitions")
+        share_filled_rows(storage, len(self.buffer))
         ctx = mp.get_context("spawn")  # not fork: the parent has torch's and numba's threads running
         parent, child = ctx.Pipe()
         args = (child, self.dqn, storage, self.threads, self.compile_net)
