@@ -3,7 +3,7 @@
 The world moves only by `drive_velocity` (a differential drive: the velocity re-aimed along the heading
 at every physics step), one control period per call, so the deployment loop drives it as it would a
 TurtleBot3. Poses reach the loop with Gaussian noise and a latency (fast mode), or from rendered camera
-frames through the camera pipeline (`frames=` a callable, herd.deploy.camera). Friction is a named
+frames through the camera pipeline (`frames=` a callable, herd.deploy.synthetic.CameraPoseSource). Friction is a named
 setting: `box_wall_friction` is the friction coefficient of box-wall (and robot-wall) contacts (the
 simulator's 1.0), `box_floor_friction` the Coulomb coefficient of each box on the floor (the simulator has
 none), applied through pivot and gear joints to the static body. A delivered box stays in the
@@ -85,7 +85,7 @@ class SimRobot:
             self.world.reset()
         self._apply_friction()
         self.rng = np.random.default_rng(noise_seed)
-        self.frames = frames  # None: poses with noise; else frames(world, rng) -> Scene, the camera pipeline
+        self.frames = frames  # None: poses with noise; else frames(self, rng) -> Scene (synthetic.CameraPoseSource)
         self.time = 0.0
         self.linear = self.angular = 0.0
         self.delivered: dict[int, np.ndarray] = {}  # id -> pose where it was delivered
@@ -116,7 +116,8 @@ class SimRobot:
                 gear.max_bias, gear.max_force = 0.0, force * 0.22  # torque: about half a box's size as arm
                 scene.space.add(pivot, gear)
 
-    def _truth(self) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    def truth(self) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+        """The true robot pose and every box's (delivered ones where they were delivered), by id."""
         scene = self.world.scene
         boxes = {int(i): p for i, p in zip(scene.box_ids, scene.box_poses(), strict=True)}
         boxes.update(self.delivered)
@@ -128,7 +129,7 @@ class SimRobot:
             scene = self.frames(self, self.rng)
         else:
             s = self.settings
-            robot, boxes = self._truth()
+            robot, boxes = self.truth()
             noise = np.array([s.pose_noise_m, s.pose_noise_m, math.radians(s.pose_noise_deg)])
             measured = {k: p + self.rng.normal(0, 1, 3) * noise for k, p in boxes.items()}
             robot = robot + self.rng.normal(0, 1, 3) * noise
