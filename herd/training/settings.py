@@ -227,6 +227,7 @@ class EvalSettings:
     log_videos: bool
     baselines: list
     overwrite: bool
+    workers: int | str = "auto"  # processes playing the episodes (herd.evaluation.parallel; checked there)
 
     CHECKS = (non_negative("episodes", "videos"),)
 
