@@ -170,7 +170,7 @@ class Evaluation:
                             self.out_dir / "videos",
                             self.videos,
                             name,
-                            self.max_steps,
+                            max_steps=self.max_steps,
                             on_episode=lambda: bar.update(1),
                             video_logger=logger,
                             video_step=step,

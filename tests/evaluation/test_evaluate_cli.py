@@ -201,7 +201,8 @@ def test_an_evaluation_killed_before_its_results_is_run_again(run, capsys):
 
 def test_a_failing_policy_keeps_the_episodes_played_before_it(run, capsys, monkeypatch):
     """One policy's error once lost every episode the policies before it had played (the quickstart's
-    `--baseline random` on a HeRD run failed after HeRD's episodes); a rerun then replaces the partial file."""
+    `--baseline random` on a HeRD run failed after HeRD's episodes); a rerun then replaces the partial file.
+    In this process (--workers 1), where the patched run_episodes is; test_parallel_eval has the workers' case."""
     played = herd.evaluation.plan.run_episodes
 
     def random_fails(policy, *args, **kwargs):
@@ -212,7 +213,7 @@ def test_a_failing_policy_keeps_the_episodes_played_before_it(run, capsys, monke
     monkeypatch.setattr(herd.evaluation.plan, "run_episodes", random_fails)
     out = run / "eval" / "step_00000020"
     with pytest.raises(ValueError, match="a path was needed"):
-        main([str(run), "--baseline", "random", "--videos", "0"])
+        main([str(run), "--baseline", "random", "--videos", "0", "--workers", "1"])
     assert "the 1 episodes played are in" in capsys.readouterr().err
     rows = (out / "episodes.partial.csv").read_text().splitlines()
     assert len(rows) == 2 and rows[1].startswith("dqn,small_empty,0,")
@@ -263,7 +264,7 @@ def test_set_of_a_policy_option_reaches_the_policy_not_only_the_env():
     from herd.evaluate import prepare
     from herd.policies.diffusion_path import DiffusionPathPolicy
 
-    shipped = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+    shipped = Path(__file__).resolve().parents[2] / "experiments/tables_60k/runs/herd_seed0/checkpoints/best"
 
     def samplers(plan) -> list[str]:
         modules = next(iter(plan.policies.values())).modules()
@@ -282,7 +283,7 @@ def test_policies_that_write_no_path_drive_by_shortest_path_in_a_herd_run(tmp_pa
     from herd.evaluation.episodes import run_episodes
     from herd.policies.binding import required_low_level
 
-    shipped = Path(__file__).resolve().parents[2] / "experiments" / "herd_small_empty" / "herd" / "checkpoints" / "best"
+    shipped = Path(__file__).resolve().parents[2] / "experiments/tables_60k/runs/herd_seed0/checkpoints/best"
     plan = prepare(shipped, episodes=1, out_dir=tmp_path, baselines=("random",), policy_type="spatial_q")
     assert plan.config["env"]["low_level"] == "herd"
     assert {name: required_low_level(p) for name, p in plan.policies.items()} == {"dqn": "spfa", "random": "spfa"}

@@ -38,7 +38,7 @@ def test_more_boxes_win_then_a_shorter_distance():
 
 
 def test_evaluation_restores_the_global_rngs_and_the_training_mode(monkeypatch):
-    cfg = _compose("run.eval_episodes=2", "eval.layouts=[small_empty,small_columns]")
+    cfg = _compose("run.eval_episodes=2", "eval.layouts=[small_empty,small_columns]", "eval.workers=1")
     calls = []
 
     def fake_run_episodes(policy, env_cfg, layout, episodes, seed, **kwargs):
@@ -61,3 +61,29 @@ def test_evaluation_restores_the_global_rngs_and_the_training_mode(monkeypatch):
     assert calls == [("small_empty", 2, 1000), ("small_columns", 2, 1000)]
     assert means == {"boxes": 2.0, "distance": 4.0, "steps": 10.0, "reward": 1.0}
     assert score == Score(30, 2.0, 4.0, 2, ["small_empty", "small_columns"], 1000)
+
+
+def test_evaluation_in_workers_scores_as_the_serial_one_and_leaves_training_untouched(one_torch_thread):
+    """Two workers play the episodes with a copy of the network; the global RNGs are not drawn here at all."""
+    torch.manual_seed(0)
+    net = make_qnet("lite").train()
+    scores = {}
+    for workers in (1, 2):
+        cfg = _compose(
+            "run.eval_episodes=2", "eval.layouts=[small_empty,small_columns]", f"eval.workers={workers}",
+            "env.inactivity_cutoff=3",
+        )  # fmt: skip
+        validator = PeriodicEval(cfg, net, torch.device("cpu"))
+        assert validator.workers == workers
+        torch.manual_seed(5)
+        want = torch.rand(2)
+        torch.manual_seed(5)
+        scores[workers] = validator(step=30)
+        assert torch.equal(torch.rand(2), want) and net.training
+    assert scores[2] == scores[1]
+    assert scores[1][1].episodes == 2 and scores[1][0]["steps"] >= 3
+
+
+def test_a_bad_worker_count_is_refused_at_start_up(tmp_path):
+    with pytest.raises(ValueError, match="eval.workers must be a positive integer or 'auto', got 0"):
+        DQNTrainer(_compose("eval.workers=0"), tmp_path)
