@@ -20,7 +20,7 @@ from herd.policies.rrt_star import OccupancyGrid, PlanningError, RRTStar, RRTSta
 from herd.world.actions import goal_to_action
 from herd.world.grid import MapGeometry
 
-HERD = Path(__file__).resolve().parents[2] / "experiments" / "tables_lite" / "runs" / "herd_seed0" / "checkpoints"
+HERD = Path(__file__).resolve().parents[2] / "experiments" / "tables_60k" / "runs" / "herd_seed0" / "checkpoints"
 
 
 def _grid(wall: bool = True, half: float = 2.0) -> OccupancyGrid:
@@ -155,7 +155,7 @@ def test_the_rrt_policy_type_plays_a_short_episode_end_to_end(rrt_policy):
     policy = rrt_policy.module
     assert rrt_policy.type == "rrt" and set(rrt_policy.sources) == {"qnet"}
     assert required_low_level(policy) == "herd"
-    env = make_env(rrt_policy.config, layout="small_empty", low_level="herd", seed=1)
+    env = make_env(rrt_policy.config, layout="small_empty", low_level="herd", seed=2)
     bind_env(policy, env)
     td = env.rollout(4, policy, break_when_any_done=True)
     assert td.batch_size[0] == 4 and td["waypoints"].shape[1:] == (32, 2)

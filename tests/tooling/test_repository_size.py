@@ -7,11 +7,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-# bytes of tracked files under experiments/: issue 20's lite-60k tables and side runs are 21 runs of about
-# 0.75 MB (a 0.48 MB network, its CSV logs and evaluations) and the wide Q-network's run of 1.2 MB (a 0.93 MB
-# network, experiments/qnet_width_60k); superseded networks leave the tree (their READMEs say how to restore
-# them), and the budget grew from 20 MB to 23 MB for the rows, to 24 MB for the wide run
-EXPERIMENTS_BUDGET = 24_000_000
+# bytes of tracked files under experiments/: the lite-60k tables are 19 runs of about 0.75 MB (a 0.48 MB
+# network, its CSV logs and evaluations); networks of superseded and side runs leave the tree once their
+# results are committed (their READMEs say how to restore them), so a clone stays lean as new runs arrive
+EXPERIMENTS_BUDGET = 20_000_000
 GIF_BUDGET = 1_100_000  # one figure GIF (reduced size and frame rate)
 CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.io.ship: no optimizer, target net or buffer)
 
