@@ -238,7 +238,7 @@ def _draw(
         ax.set_title("epsilon-greedy training episodes, mean of the last 20 (no periodic evaluation)", fontsize=9)
     ax.set_xlabel("env steps (warm-up included)")
     ax.grid(alpha=0.3)
-    title = f"line: mean over training seeds; band: {kind} over seeds"
+    title = f"line: mean over training seeds; band (2+ seeds): their {kind}"
     ax.legend(handles=handles, fontsize=7.5, title=title, title_fontsize=7.5, **LEGEND_OUTSIDE)
     save_atomic(fig, out)
     plt.close(fig)

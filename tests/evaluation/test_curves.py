@@ -133,7 +133,7 @@ def test_seed_curves_draw_the_periodic_evaluation_with_a_band_and_the_legend_out
     assert lines["SAM (1 seed)"].get_ydata().tolist() == [9.0]
     assert "periodic greedy evaluation" in ax.get_ylabel()
     assert len(ax.collections) == 1  # one band: HeRD's two seeds (SAM's single seed has none)
-    assert "band: min-max over seeds" in ax.get_legend().get_title().get_text()
+    assert "band (2+ seeds): their min-max" in ax.get_legend().get_title().get_text()
     colours = [line.get_color() for line in ax.get_lines() if not line.get_label().startswith("_")]
     assert len(set(map(str, colours))) == 2
     assert legend_outside_every_axes(fig)
