@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 $(DEVSTAMP): $(STAMP)
-	$(PIP) -e '.[dev,sweep,tensorboard,teleop]' 2>&1 | $(FILTER)
+	$(PIP) -e '.[dev,sweep,tensorboard,teleop,deploy]' 2>&1 | $(FILTER)
 	$(BIN)/python -c "import pytest"
 	touch $@
 

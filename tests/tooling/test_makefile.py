@@ -49,13 +49,13 @@ def test_successful_installs_pass_and_only_the_is_ignored_lines_are_dropped(pip,
     assert (project / ".venv/.installed").exists() and (project / ".venv/.installed-dev").exists()
     if pip == "true":
         return
-    assert "fake pip: -e .[dev,sweep,tensorboard,teleop]" in out.stdout
+    assert "fake pip: -e .[dev,sweep,tensorboard,teleop,deploy]" in out.stdout
     assert "fake pip: torch==2.13.0" in out.stdout and "--foo is ignored" not in out.stdout + out.stderr
 
 
 @pytest.mark.parametrize(
     ("target", "fail_on"),
-    [(".venv/.installed", "."), (".venv/.installed-dev", ".[dev,sweep,tensorboard,teleop]")],
+    [(".venv/.installed", "."), (".venv/.installed-dev", ".[dev,sweep,tensorboard,teleop,deploy]")],
 )
 def test_a_failed_install_fails_make(target, fail_on, tmp_path):
     project = _project(tmp_path)
