@@ -8,6 +8,7 @@ publish), routes each publish to the topic's subscribers, and keeps what was pub
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import threading
 from collections import defaultdict
@@ -55,10 +56,8 @@ class RosbridgeServer:
         async with websockets.serve(self._handle, "127.0.0.1", 0) as server:
             self.port = server.sockets[0].getsockname()[1]
             self._ready.set()
-            try:
+            with contextlib.suppress(TimeoutError):  # bounded: it stops itself
                 await asyncio.wait_for(self._stop.wait(), self.lifetime_s)
-            except TimeoutError:
-                pass  # bounded: it stops itself
 
     async def _handle(self, ws) -> None:
         try:

@@ -27,7 +27,7 @@ def pose_msg(x: float, y: float, yaw: float) -> dict:
 
 
 class FakeRobotNode(threading.Thread):
-    """Integrates the last /cmd_vel into a pose and publishes it and the boxes' at 20 Hz, as a robot and camera would."""
+    """Integrates the last /cmd_vel into a pose; publishes it and the boxes' at 20 Hz, as robot and camera would."""
 
     def __init__(self, server: RosbridgeServer, seconds: float) -> None:
         super().__init__(daemon=True)
