@@ -8,8 +8,8 @@ kwargs:
   n_groups: 8  # GroupNorm groups
   step_embed_dim: 32  # sinusoidal timestep embedding -> Linear 32->128 -> Mish -> Linear 128->32
 horizon: 32  # waypoints per path
-sampler: ddpm  # ddpm | ddim. ddpm at 15 steps is the reference's sampler in every commit of its code, the
-# paper's runs included; the paper's text says DDIM (docs/low_level.md, "Sampler"). ddim: the text's reading
+sampler: ddim  # ddim | ddpm. ddim (eta 0): the paper's text and the design; every shipped HeRD row trained with it.
+# ddpm: the reference code's sampler (DDPM-15 in every commit of it), named to reproduce that code (docs/low_level.md)
 inference_steps: 15  # denoising steps at sampling
 train_steps: 100  # DDPM training timesteps (squared-cosine betas, epsilon prediction, clipped x0)
 timestep_spacing: leading  # diffusers' spacing: leading visits [84, 78, ..., 0] at 15 steps (reference); trailing starts at 99

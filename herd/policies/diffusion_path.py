@@ -90,7 +90,7 @@ class DiffusionPathPolicy(TensorDictModuleBase):
         self,
         model: nn.Module,
         normalizer: DemoNormalizer,
-        sampler: str = "ddpm",
+        sampler: str = "ddim",
         inference_steps: int = 15,
         train_steps: int = 100,
         timestep_spacing: str = "leading",

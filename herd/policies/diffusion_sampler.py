@@ -1,10 +1,10 @@
 """Noise schedules and the inpainted sampling loop of the diffusion path policy (reference §10).
 
 Training adds noise with the reference's diffusers DDPMScheduler (100 steps, squared-cosine betas,
-epsilon prediction, x0 clipped to [-1, 1]). Sampling by default is the reference's own sampler, the same
-DDPMScheduler with 15 skipped ("leading") steps [84, 78, ..., 6, 0] (`sampler="ddpm"`, what every commit
-of the reference code ran); `sampler="ddim"` is the paper's text ("15-step DDIM"), deterministic given the
-noise. Inpainting pins waypoint 0 to the start and waypoint T-1 to the goal before every model call and
+epsilon prediction, x0 clipped to [-1, 1]). Sampling by default is the paper's text ("15-step DDIM"),
+diffusers' DDIMScheduler at eta 0, deterministic given the noise; `sampler="ddpm"` is the reference code's
+own sampler, the same DDPMScheduler with 15 skipped ("leading") steps [84, 78, ..., 6, 0] (what every
+commit of that code ran). Inpainting pins waypoint 0 to the start and waypoint T-1 to the goal before every model call and
 once after the last step. All noise comes from the caller's generator(s), so a policy that seeds one
 generator per episode is reproducible without every call drawing the same noise (the reference's quirk).
 Everything here is in normalised space; `sample_waypoints` wraps the loop with a
@@ -69,7 +69,7 @@ class DiffusionSampler:
     def __init__(
         self,
         model: nn.Module,
-        sampler: str = "ddpm",
+        sampler: str = "ddim",
         inference_steps: int = 15,
         train_steps: int = 100,
         timestep_spacing: str = "leading",

@@ -101,7 +101,7 @@ def test_config_group_matches_presets(name):
     from omegaconf import OmegaConf
 
     cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "diffusion" / f"{name}.yaml")
-    assert cfg.name == name and cfg.sampler == "ddpm" and cfg.inference_steps == 15 and cfg.train_steps == 100
+    assert cfg.name == name and cfg.sampler == "ddim" and cfg.inference_steps == 15 and cfg.train_steps == 100
     kw = OmegaConf.to_container(cfg.kwargs)
     net = make_unet(name, **kw)
     assert net.down_dims == tuple(UNET_PRESETS[name]["down_dims"])

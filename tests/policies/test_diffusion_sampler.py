@@ -86,8 +86,8 @@ def test_one_generator_per_element_is_batch_independent(net, kind):
 
 
 def test_scheduler_options(net):
-    ddpm15 = DiffusionSampler(net)  # the default: the reference code's sampler (docs/low_level.md, "Sampler")
-    assert (ddpm15.sampler, ddpm15.inference_steps) == ("ddpm", 15)
+    assert (DiffusionSampler(net).sampler, DiffusionSampler(net).inference_steps) == ("ddim", 15)  # the paper's text
+    ddpm15 = DiffusionSampler(net, sampler="ddpm")  # the reference code's sampler (docs/low_level.md, "Sampler")
     assert ddpm15.timesteps == list(range(84, -1, -6))  # the reference's sampler: leading spacing
     assert type(ddpm15.scheduler).__name__ == "DDPMScheduler"
     ddim = DiffusionSampler(net, sampler="ddim")

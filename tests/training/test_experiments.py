@@ -85,9 +85,9 @@ def test_the_herd_rows_train_on_large_mixed_and_compose_with_the_paper_presets(e
     assert cfg.env.layout == "large_mixed"
     assert (cfg.qnet.name, cfg.diffusion.name) == ("paper", "paper")
     assert list(cfg.eval.layouts) == ["small_empty", "small_columns", "large_columns", "large_divider"]
-    # the reference code's sampler, whatever the preset (docs/low_level.md, "Sampler")
+    # the paper's text and design, DDIM-15, whatever the preset (docs/low_level.md, "Sampler")
     for preset in (cfg, compose_config(f"+experiment={experiment}")):
-        assert (preset.diffusion.sampler, preset.diffusion.inference_steps) == ("ddpm", 15)
+        assert (preset.diffusion.sampler, preset.diffusion.inference_steps) == ("ddim", 15)
 
 
 def test_the_stall_penalty_row_is_herd_with_turning_in_place_charged():
