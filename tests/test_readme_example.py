@@ -44,7 +44,8 @@ def test_snippet_runs_and_reads_boxes_and_distance(monkeypatch: pytest.MonkeyPat
 def test_exports_resolve_and_import_stays_light() -> None:
     import herd
 
-    assert sorted(herd.__all__) == sorted(herd._EXPORTS)
+    assert sorted(herd.__all__) == sorted([*herd._EXPORTS, *herd._SUBMODULES])
+    assert callable(herd.train)  # the Python entry point: herd.train("+experiment=sam", ...)
     for name in herd.__all__:
         assert getattr(herd, name) is not None, name
     with pytest.raises(AttributeError):
