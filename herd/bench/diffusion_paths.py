@@ -7,11 +7,15 @@ the world's shortest path from the same restored snapshot.
    path is sampled from the sample's state, goal and start (its first waypoint) and compared with the
    demonstration's 32 waypoints: endpoint error, length ratio, mean waypoint distance.
 2. Held-out rooms: large_empty rooms reset from seeds 10_000 + 1_000 * seed + room (the collection used
-   seeds below 10_000), heuristic goals (herd.data.goals, no checkpoint), `per_room` goals in turn. Before
+   seeds below 10_000), heuristic goals (herd.data.goals) or a Q policy's (`--checkpoint`, epsilon 0.1, as
+   a collection with one picks them), `per_room` goals in turn. Before
    each drive the room is snapshotted and restored into two worlds: one drives the sampled path after the
    feasibility pipeline (herd.world.feasibility.feasible_path), the other the world's shortest path to the
    same goal (herd.bench.demonstrator.shortest_drive). The diffusion world carries on to the next goal.
-   Boxes disturbed: centre moved > 1 cm (delivered ones count).
+   Boxes disturbed: centre moved > 1 cm (delivered ones count). Box progress: the drop of the boxes'
+   receptacle distance (herd.bench.demonstrator_pairs.box_moves), per goal and per metre driven. How far
+   the raw sample wanders: its length over the straight start -> goal distance, for all goals and for goals
+   under 1 m, and what the feasibility pipeline made of it (planned over raw length).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 import torch
 
 from herd.bench.demonstrator import REACH, WORLD, _to_image, shortest_drive
+from herd.bench.demonstrator_pairs import USEFUL, box_moves
 from herd.data.dataset import DemoDataset
 from herd.policies.diffusion_path import DiffusionPathPolicy, episode_seed
 from herd.policies.diffusion_sampler import sample_waypoints
@@ -94,17 +99,23 @@ def _disturbed(before: dict[int, np.ndarray], world: BoxDeliveryWorld) -> int:
 
 
 def held_out_rooms(
-    policy: DiffusionPathPolicy, rooms: int, per_room: int, seed: int, pictures: int = 0, max_goals: int | None = None
+    policy: DiffusionPathPolicy,
+    rooms: int,
+    per_room: int,
+    seed: int,
+    pictures: int = 0,
+    max_goals: int | None = None,
+    checkpoint: str | None = None,
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """(one row per goal, the drives kept for the picture): diffusion after feasibility vs the shortest path."""
     world, twin = BoxDeliveryWorld(WORLD), BoxDeliveryWorld(WORLD)
-    source = make_goal_source(WORLD, None, 0.1, np.random.default_rng(seed))
+    source = make_goal_source(WORLD, checkpoint, 0.1, np.random.default_rng(seed))
     rows: list[dict[str, Any]] = []
     shown: list[dict[str, Any]] = []
     for room in range(rooms):
         world.reset(seed=ROOM_SEED0 + 1_000 * seed + room)
         for k in range(per_room):
-            if world.num_boxes_left == 0 or (max_goals is not None and len(rows) >= max_goals):
+            if world.done or world.num_boxes_left == 0 or (max_goals is not None and len(rows) >= max_goals):
                 break
             goal = np.asarray(source(world), dtype=np.float64)
             snap = world.snapshot()
@@ -119,7 +130,10 @@ def held_out_rooms(
             raw = sample_waypoints(policy.sampler, policy.normalizer, state, g, pose, gen)[0].double().numpy()
             fp = feasible_path(world, raw)
             before = _centres(world)
+            ids = list(world.scene.box_ids)
+            distances = np.array([world.planner.receptacle_distance(c) for c in world.scene.box_centers()])
             r = world.step(path=fp.path)
+            moves = box_moves(world, ids, distances)
             seconds = time.perf_counter() - start
             twin_before = _centres(twin)
             base = shortest_drive(twin, goal)
@@ -135,6 +149,10 @@ def held_out_rooms(
                     "odometry": float(r.odometry),
                     "planned_length": float(path_length(fp.path)),
                     "raw_length": float(path_length(raw)),
+                    "straight": float(np.hypot(*(goal - raw[0]))),
+                    "progress": float(moves.sum()),
+                    "useful": bool(np.any(moves > USEFUL)),
+                    "backward": bool(np.any(moves < -USEFUL)),
                     "boxes_disturbed": _disturbed(before, world),
                     "projected": fp.projected,
                     "repaired": fp.repaired,
@@ -171,6 +189,18 @@ def summarise_rooms(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "length_ratio_driven_mean": float(ratio.mean()) if len(ratio) else None,
         "length_ratio_planned_total": float(col["planned_length"].sum() / max(col["base_planned_length"].sum(), 1e-9)),
         "length_ratio_raw_total": float(col["raw_length"].sum() / max(col["base_planned_length"].sum(), 1e-9)),
+        "raw_over_straight_mean": float(np.mean(col["raw_length"] / np.maximum(col["straight"], 0.05))),
+        "raw_over_straight_under_1m_mean": float(
+            np.mean((col["raw_length"] / np.maximum(col["straight"], 0.05))[col["straight"] < 1.0])
+        )
+        if np.any(col["straight"] < 1.0)
+        else None,
+        "planned_over_raw_total": float(col["planned_length"].sum() / max(col["raw_length"].sum(), 1e-9)),
+        "metres_per_goal": float(col["odometry"].mean()),
+        "box_progress_per_goal": float(col["progress"].mean()),
+        "box_progress_per_metre": float(col["progress"].sum() / max(col["odometry"].sum(), 1e-9)),
+        "share_useful": float(col["useful"].mean()),
+        "share_backward": float(col["backward"].mean()),
         "boxes_disturbed_mean": float(dist.mean()),
         "boxes_disturbed_mean_shortest": float(base.mean()),
         "boxes_disturbed_ratio": float(dist.sum() / max(base.sum(), 1)),
@@ -227,6 +257,10 @@ def picture(shown: list[dict[str, Any]], path: Path, columns: int = 3) -> None:
     cv2.imwrite(str(path), cv2.cvtColor(grid, cv2.COLOR_RGB2BGR))
 
 
+def _fmt(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.2f}"
+
+
 def markdown(result: dict[str, Any]) -> str:
     """The results as markdown, with the command."""
     d, s = result["held_out_demonstrations"], result["held_out_rooms"]
@@ -261,6 +295,11 @@ def markdown(result: dict[str, Any]) -> str:
         f"mean {s['length_ratio_driven_mean']:.3f}",
         f"- planned length over the shortest path's: after feasibility {s['length_ratio_planned_total']:.3f}, "
         f"raw sample {s['length_ratio_raw_total']:.3f}",
+        f"- raw sample over the straight distance: mean {s['raw_over_straight_mean']:.2f}, goals under 1 m "
+        f"{_fmt(s['raw_over_straight_under_1m_mean'])}; planned over raw length {s['planned_over_raw_total']:.3f}",
+        f"- per goal: {s['metres_per_goal']:.2f} m driven, box progress {s['box_progress_per_goal']:.2f} m "
+        f"({s['box_progress_per_metre']:.3f} per metre); moving a box usefully {s['share_useful']:.1%}, "
+        f"backward {s['share_backward']:.1%}",
         f"- boxes disturbed, diffusion over shortest: {s['boxes_disturbed_ratio']:.3f}; goals disturbing fewer / as "
         f"many / more: {s['goals_disturbing_fewer_equal_more']}",
         f"- collision_any (main body in a static at any physics step): {s['collisions_any']}; paths projected "
@@ -283,6 +322,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--out", type=Path, default=None, help="write results.json, results.md, paths.png here")
     parser.add_argument("--pictures", type=int, default=6)
+    parser.add_argument("--checkpoint", default=None, help="goals from this Q policy (default: heuristic goals)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     from herd.policies import load_policy
@@ -293,7 +333,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     command = "python -m herd.bench.diffusion_paths " + " ".join(sys.argv[1:] if argv is None else argv)
     result: dict[str, Any] = {"command": command, "run": str(args.run), "policy": loaded.type}
     result["held_out_demonstrations"] = held_out_demos(policy, DemoDataset(dataset_path, split="val"), args.seed)
-    rows, shown = held_out_rooms(policy, args.rooms, args.per_room, args.seed, args.pictures if args.out else 0)
+    pictures = args.pictures if args.out else 0
+    rows, shown = held_out_rooms(policy, args.rooms, args.per_room, args.seed, pictures, checkpoint=args.checkpoint)
     result["held_out_rooms"] = summarise_rooms(rows)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -48,3 +48,13 @@ def test_two_goals_paired_with_the_shortest_path() -> None:
     ):
         assert key in summary
     assert summary["goals"] == 2
+
+
+def test_wander_and_box_progress_are_measured() -> None:
+    rows, _ = held_out_rooms(_policy(), rooms=1, per_room=2, seed=1)
+    summary = summarise_rooms(rows)
+    for row in rows:  # a path from the start to the goal is no shorter than the straight line between them
+        assert row["raw_length"] >= row["straight"] - 1e-6
+    assert summary["raw_over_straight_mean"] >= 1.0 - 1e-9
+    assert summary["box_progress_per_goal"] == np.mean([r["progress"] for r in rows])
+    assert 0.0 <= summary["share_useful"] <= 1.0 and 0.0 <= summary["share_backward"] <= 1.0
