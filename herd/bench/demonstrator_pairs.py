@@ -110,10 +110,24 @@ ROWS = (
 )
 
 
-def markdown(names: tuple[str, str], a: dict[str, Any], b: dict[str, Any], command: str) -> str:
+def paired_difference(rows: list[dict[str, Any]], key: str) -> tuple[float, float]:
+    """Mean of a - b over the paired drives, and its standard error."""
+    d = np.array([r[f"a_{key}"] - r[f"b_{key}"] for r in rows], dtype=np.float64)
+    return float(d.mean()), float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan")
+
+
+def markdown(names: tuple[str, str], rows: list[dict[str, Any]], command: str) -> str:
+    """Both sides' summaries as a table, the paired differences and the first side's chosen candidates."""
+    a, b = summarise(rows, "a"), summarise(rows, "b")
     lines = [f"`{command}`", "", f"| per drive | {names[0]} | {names[1]} |", "|---|---|---|"]
     lines += [f"| {label} | {fmt.format(a[k])} | {fmt.format(b[k])} |" for label, k, fmt in ROWS]
-    lines += ["", f"- {a['drives']} paired drives; {names[0]}'s chosen candidates: {a['strategies']}"]
+    (dp, sp), (dm, sm) = paired_difference(rows, "progress"), paired_difference(rows, "metres")
+    lines += [
+        "",
+        f"- {a['drives']} paired drives; {names[0]} - {names[1]} per drive: box progress {dp:+.2f} ± {sp:.2f} m, "
+        f"metres driven {dm:+.2f} ± {sm:.2f} (mean ± standard error over the drives)",
+        f"- {names[0]}'s chosen candidates: {a['strategies']}",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -138,7 +152,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     rows = run(names, args.demos, args.per_room, args.seed, args.checkpoint, args.epsilon)
     a, b = summarise(rows, "a"), summarise(rows, "b")
     command = "python -m herd.bench.demonstrator_pairs " + " ".join(sys.argv[1:] if argv is None else argv)
-    text = markdown(names, a, b, command)
+    text = markdown(names, rows, command)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         payload = {"command": command, "names": names, names[0]: a, names[1]: b, "rows": rows}

@@ -11,7 +11,8 @@ def test_a_demonstrator_paired_with_itself_drives_the_same() -> None:
     assert len(rows) == 3
     a, b = summarise(rows, "a"), summarise(rows, "b")
     assert a == b  # bit-identical restores: the same drives
-    assert "box progress per metre driven" in markdown(("avoid", "avoid"), a, b, "cmd")
+    text = markdown(("avoid", "avoid"), rows, "cmd")
+    assert "box progress per metre driven" in text and "box progress +0.00 ± 0.00 m" in text
 
 
 def test_box_moves_counts_a_delivered_box_whole_and_a_pushed_back_box_negative() -> None:
