@@ -54,7 +54,7 @@ def seed_values(run: Path) -> SeedValues:
             "odometry": statistics.mean(float(r["odometry"]) for r in rows),
             "steps per box": ratios["steps per box"],
             "m per step": ratios["m per step"],
-            "sampler": config["diffusion"]["sampler"],
+            "sampler": (config.get("diffusion") or {}).get("sampler", "none"),  # SAM runs have no low level
             "qnet": qnet_label(config["qnet"]),
             "episodes": len(rows),
         }

@@ -24,12 +24,14 @@ LITE = {"name": "lite", "kwargs": {"stem": 4, "widths": [16, 32, 64], "blocks": 
 
 
 def fake_run(
-    root: Path, name: str, distances: dict[str, list[float]], sampler: str = "ddim", qnet: dict = LITE
+    root: Path, name: str, distances: dict[str, list[float]], sampler: str | None = "ddim", qnet: dict = LITE
 ) -> Path:
     """A shipped run folder with a best checkpoint's config and one evaluation of episodes per room."""
     run = root / name
     (run / "checkpoints" / "best").mkdir(parents=True)
-    config = {"reward": {"collision": -0.25}, "diffusion": {"sampler": sampler}, "qnet": qnet}
+    config = {"reward": {"collision": -0.25}, "qnet": qnet}
+    if sampler is not None:  # a SAM run's config has no diffusion low level
+        config["diffusion"] = {"sampler": sampler}
     (run / "checkpoints" / "best" / "config.json").write_text(json.dumps(config))
     (run / "eval" / "best_step_00001000").mkdir(parents=True)
     with open(run / "eval" / "best_step_00001000" / "episodes.csv", "w", newline="") as f:
@@ -125,3 +127,8 @@ def test_a_comparison_report_holds_what_was_read_the_table_and_the_difference_in
     assert order == sorted(order)
     no_schedule = comparison_report("T", "python c.py", rows, schedule=False)
     assert "trained to step" not in no_schedule and "## " not in no_schedule.replace("# T", "")
+
+
+def test_a_run_without_a_low_level_reads_as_sampler_none(tmp_path):
+    run = fake_run(tmp_path, "sam_small_empty_seed0", {"small_empty": [100.0]}, sampler=None)
+    assert seed_values(run)["small_empty"]["sampler"] == "none"
