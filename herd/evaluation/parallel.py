@@ -7,9 +7,9 @@ placed in their stream by herd.evaluation.streams, so every row is the one the s
 same seeds (on one torch thread: other thread counts split float reductions differently). A policy with
 a stream that runs on across episodes (the random baseline) is played whole, in order, by one worker.
 
-Workers start from a forkserver (spawn where there is none): its imports are paid once per process, so
-the periodic evaluations of a training run fork their workers in milliseconds. They ignore Ctrl-C (the
-parent stops them); a failing episode is reported once, by name, after the episodes in flight in the other
+Workers start from a forkserver (spawn where there is none): the imports are paid once per process, so
+a training run's later periodic evaluations start theirs without them (each worker still loads its copy
+of the policies and its compiled physics). They ignore Ctrl-C (the parent terminates them); a failing episode is reported once, by name, after the episodes in flight in the other
 workers have finished, and every row played is kept.
 """
 
@@ -118,13 +118,15 @@ def play_parallel(
     ctx = _context()
     done: dict[int, dict[str, Any]] = {}
     pool: list[tuple[Any, Connection]] = []
+    finished = False
     try:
         with _main_left_out():
             pool += [_start(ctx, config, payload, seed, max_steps, video_dir, videos) for _ in range(workers)]
         _dispatch(pool, deque(units), done, on_episode)
+        finished = True
     finally:
         rows.extend(done[order] for order in sorted(done))
-        _stop(pool)
+        _stop(pool, graceful=finished)
 
 
 def _start(
@@ -214,16 +216,17 @@ def _dispatch(
         raise failure
 
 
-def _stop(pool: list[tuple[Any, Connection]]) -> None:
-    """Tell every worker to stop, wait a little, terminate the ones still running (mid-episode on an error)."""
-    for _, conn in pool:
-        with contextlib.suppress(OSError, ValueError):
-            conn.send(None)
+def _stop(pool: list[tuple[Any, Connection]], graceful: bool) -> None:
+    """Stop the workers: told to and waited for after a finished evaluation, terminated at once otherwise
+    (Ctrl-C, an error: an episode in flight then is not finished)."""
     for process, conn in pool:
-        process.join(STOP_WAIT_S)
+        if graceful:
+            with contextlib.suppress(OSError, ValueError):
+                conn.send(None)
+            process.join(STOP_WAIT_S)
         if process.is_alive():
             process.terminate()
-            process.join(STOP_WAIT_S)
+        process.join(STOP_WAIT_S)
         conn.close()
 
 
