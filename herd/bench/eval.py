@@ -49,7 +49,7 @@ def bench(
             seconds[name] = time.perf_counter() - tic
             rows[name] = (Path(tmp) / name / "episodes.csv").read_text()
     return {
-        "checkpoint": str(checkpoint),
+        "checkpoint": _shown(checkpoint),
         "layouts": ",".join(layouts),
         "episodes": episodes,
         "workers": count,
@@ -58,6 +58,14 @@ def bench(
         "parallel_over_serial": seconds["parallel"] / seconds["serial"],
         "rows_match": rows["parallel"] == rows["serial"],
     }
+
+
+def _shown(path: Path) -> str:
+    """The checkpoint relative to the repository where it is inside it (records carry no machine's paths)."""
+    try:
+        return str(path.resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def main(argv: list[str] | None = None) -> None:
