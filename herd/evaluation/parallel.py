@@ -9,8 +9,9 @@ a stream that runs on across episodes (the random baseline) is played whole, in 
 
 Workers start from a forkserver (spawn where there is none): the imports are paid once per process, so
 a training run's later periodic evaluations start theirs without them (each worker still loads its copy
-of the policies and its compiled physics). They ignore Ctrl-C (the parent terminates them); a failing episode is reported once, by name, after the episodes in flight in the other
-workers have finished, and every row played is kept.
+of the policies and its compiled physics). They ignore Ctrl-C (the parent terminates them); a failing
+episode is reported once, by name, after the episodes in flight in the other workers have finished, and
+every row played is kept.
 """
 
 from __future__ import annotations
