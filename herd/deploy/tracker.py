@@ -6,7 +6,11 @@ then drive at full speed steering at the target; a waypoint is reached within th
 turning threshold; the per-segment target starts from the nearer of its two points. What differs is
 what a real loop needs: it runs at `rate_hz` on measured poses, so its steering gain is per control
 period (the simulator's 15 /s is for its 500 Hz physics loop and would oscillate at 10 Hz), velocities
-are clipped to the robot's limits, and "blocked" is judged from poses (no progress for `stuck_s`).
+are clipped to the robot's limits, and "blocked" is judged from poses (no progress for `stuck_s`). And
+a target behind the robot (more than 90 degrees off) is turned to in place, a target the robot stands on
+by its arrival heading: at a clipped turn rate the simulator's steering orbits such a point, flipping
+between full left and full right, until the path times out. A turn of nearly 180 degrees keeps its
+direction, since a pose one tick late flips the sign of the error at +-180 degrees every tick.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from herd.world.config import ControllerConfig
 BURGER_MAX_LINEAR = 0.22  # TurtleBot3 Burger's published limits: m/s
 BURGER_MAX_ANGULAR = 2.84  # rad/s
 MIN_TURN_RATE = 0.5  # rad/s: the simulator's "heading still changing" test, 0.001 rad per 0.002 s step
+BACKWARD = math.radians(150)  # heading errors beyond this keep the direction of the turn under way
 ON_POINT = 0.05  # m: a point this near gives no direction to steer at
 REFERENCE_PATH_SECONDS = 20.0  # the simulator's step limit: 10,000 physics steps of 0.002 s
 
@@ -41,7 +46,7 @@ class TrackerSettings:
     moving_threshold: float = 0.6  # m
     turning_threshold_deg: float = 10.0
     path_timeout_s: float = REFERENCE_PATH_SECONDS * 0.6 / BURGER_MAX_LINEAR  # the sim's limit, at this speed
-    stuck_s: float = 3.0  # no progress of stuck_m in this long while driving: the path ends (the sim's collision stop)
+    stuck_s: float = 3.0  # driving this long without getting stuck_m nearer the waypoint: the path ends (blocked)
     stuck_m: float = 0.02
 
     def __post_init__(self) -> None:
@@ -81,8 +86,9 @@ class PathTracker:
         self.points, self.headings = points, np.asarray(headings, dtype=np.float64)
         self.k = 1
         self.done_turning, self.hd_prev, self.first = False, math.inf, True
+        self.turn_sign = 0.0
         self.start = time
-        self.progress = (time, None)  # (time, position) of the last 'stuck_m' of progress
+        self.progress = (time, math.inf, 0)  # (time, distance to waypoint k, k) at the last stuck_m of progress
         self.status = "running"  # running | finished | timeout | stuck
 
     def command(self, pose: np.ndarray, time: float) -> tuple[float, float] | None:
@@ -99,9 +105,6 @@ class PathTracker:
         if time - self.start >= s.path_timeout_s:
             self.status = "timeout"
             return None
-        if self._stuck(x, y, time):
-            self.status = "stuck"
-            return None
         hd = _wrap(th - self.headings[self.k])
         changing = abs(hd - self.hd_prev) > MIN_TURN_RATE * s.period  # a turn that stopped is blocked: drive
         turning = not self.done_turning and abs(hd) > math.radians(s.turn_step_deg) and changing
@@ -114,8 +117,19 @@ class PathTracker:
             if ON_POINT**2 < near < (tx - x) ** 2 + (ty - y) ** 2:  # not one it stands on: no direction to it
                 tx, ty = ax, ay
         self.first = False
-        omega = s.heading_gain * _wrap(math.atan2(ty - y, tx - x) - th) / s.period
+        if (tx - x) ** 2 + (ty - y) ** 2 < ON_POINT**2:  # on the point: no bearing; turn to its heading
+            err, turning = _wrap(self.headings[self.k] - th), True
+        else:
+            err = _wrap(math.atan2(ty - y, tx - x) - th)
+            turning = turning or abs(err) > math.pi / 2  # behind: turn in place, not orbit it at full turn rate
+        if abs(err) > BACKWARD and self.turn_sign:  # about to turn all the way round: keep the way it turns
+            err = math.copysign(abs(err), self.turn_sign)  # (a late pose would flip it at +-pi every tick)
+        self.turn_sign = math.copysign(1.0, err) if err else 0.0
+        omega = s.heading_gain * err / s.period
         linear = 0.0 if turning else s.max_linear
+        if self._stuck(x, y, time, driving=linear > 0):
+            self.status = "stuck"
+            return None
         return linear, float(np.clip(omega, -s.max_angular, s.max_angular))
 
     def _arrived(self, x: float, y: float, th: float) -> bool:
@@ -124,10 +138,11 @@ class PathTracker:
         near = math.hypot(px - x, py - y) < self.s.moving_threshold
         return near and abs(dh) < math.radians(self.s.turning_threshold_deg)
 
-    def _stuck(self, x: float, y: float, time: float) -> bool:
-        """No progress of stuck_m for stuck_s after turning: blocked (a wall, or more boxes than it can push)."""
-        since, where = self.progress
-        if not self.done_turning or where is None or math.hypot(x - where[0], y - where[1]) >= self.s.stuck_m:
-            self.progress = (time, (x, y))
+    def _stuck(self, x: float, y: float, time: float, driving: bool) -> bool:
+        """Driving without getting stuck_m nearer the waypoint for stuck_s: blocked (a wall, boxes it cannot push)."""
+        dist = math.hypot(self.points[self.k, 0] - x, self.points[self.k, 1] - y)
+        since, best, k = self.progress
+        if not driving or k != self.k or dist <= best - self.s.stuck_m:
+            self.progress = (time, dist, self.k)
             return False
         return time - since >= self.s.stuck_s

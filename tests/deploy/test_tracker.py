@@ -61,3 +61,31 @@ def test_settings_follow_the_simulators_controller_and_reject_bad_values() -> No
         TrackerSettings(heading_gain=2.0)
     with pytest.raises(ValueError, match="at least 2 finite"):
         PathTracker(TrackerSettings(), np.zeros((1, 2)), np.zeros(1), 0.0)
+
+
+def test_a_waypoint_left_behind_is_turned_to_in_place_not_orbited() -> None:
+    s = TrackerSettings()
+    path = np.array([[0.0, 0.0], [0.3, 0.0], [0.2, 0.0]])  # the second segment turns back on the first
+    tracker = PathTracker(s, path, ctl.path_headings(path), 0.0)
+    tracker.k, tracker.done_turning, tracker.first = 2, True, False
+    v, w = tracker.command(np.array([0.45, 0.0, 0.0]), 0.0)  # the target is 0.25 m straight behind
+    assert v == 0.0 and abs(w) == BURGER_MAX_ANGULAR
+    commands, pose = drive(tracker, np.array([0.45, 0.0, 0.0]), 30.0, s.period)
+    assert tracker.status == "finished" and len(commands) < 100
+
+
+def test_a_half_turn_on_late_poses_keeps_its_direction() -> None:
+    s = TrackerSettings()
+    path = np.array([[0.0, 0.0], [2 * math.cos(0.82), 2 * math.sin(0.82)]])  # nearly behind the robot
+    tracker = PathTracker(s, path, ctl.path_headings(path), 0.0)
+    # the tracker sees the pose of one tick before; a left turn is under way that it has not seen yet
+    late, pose, t = np.array([0.0, 0.0, -2.37]), np.array([0.0, 0.0, -2.10]), 0.0
+    for _ in range(60):
+        cmd = tracker.command(late, t)
+        if cmd is None or cmd[0] > 0:
+            break
+        late = pose.copy()
+        pose = pose + (0.0, 0.0, cmd[1] * s.period)
+        t += s.period
+    assert cmd is not None and cmd[0] > 0, "never finished the half turn"
+    assert t < 3.0
