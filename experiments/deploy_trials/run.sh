@@ -6,12 +6,15 @@ cd "$(dirname "$0")/../.."
 OUT=experiments/deploy_trials
 HERD=experiments/tables_60k/runs/herd_seed0/checkpoints/best
 SAM=experiments/tables_60k/runs/sam_small_empty_seed0/checkpoints/best
-TRIALS=${TRIALS:-2}
-HIGH_TRIALS=${HIGH_TRIALS:-1}
+TRIALS=${TRIALS:-5}
+HIGH_TRIALS=${HIGH_TRIALS:-5}
 run() {  # name checkpoint trials friction gifs
   nice -n 15 .venv/bin/python -m herd.deploy "$2" --trials "$3" --minutes 25 --box-wall-friction "$4" \
     --threads 1 --out "$OUT/$1" --gif "$5" --gif-every-s 15 > "$OUT/$1.log" 2>&1
 }
-( run herd_friction1 $HERD "$TRIALS" 1.0 1 && run herd_friction3 $HERD "$HIGH_TRIALS" 3.0 0 ) &
-( run sam_friction1 $SAM "$TRIALS" 1.0 1 && run sam_friction3 $SAM "$HIGH_TRIALS" 3.0 0 ) &
+# one process per cell; each writes trials.json after every trial, so a run stopped early keeps what it finished
+run herd_friction1 $HERD "$TRIALS" 1.0 1 &
+run sam_friction1 $SAM "$TRIALS" 1.0 1 &
+run herd_friction3 $HERD "$HIGH_TRIALS" 3.0 0 &
+run sam_friction3 $SAM "$HIGH_TRIALS" 3.0 0 &
 wait

@@ -19,7 +19,7 @@ import numpy as np
 
 from herd.world.config import RECEPTACLE_SIZE, ROBOT_LENGTH, ROBOT_RADIUS, ROBOT_WIDTH
 
-LAYOUT_NAMES = ("small_empty", "small_columns", "large_columns", "large_divider", "large_empty")
+LAYOUT_NAMES = ("small_empty", "small_columns", "large_columns", "large_divider", "large_empty", "apartment")
 # Training layouts: one member per reset. small_mixed is the reference's generalized training as committed
 # (HERD_REFERENCE.md §17, experiments/herd_learning/reference_variants.md): the large layouts' obstacle
 # rules drawn in the room of its default small_columns config, 10 x 5 m with 10 boxes (quirk 4).
@@ -38,6 +38,20 @@ COLUMN_BUFFER = 0.8  # centre range: 2 * buffer + size / 2 = 2.1 m from each wal
 COLUMN_MIN_DIST = 2.0
 COLUMN_MAX = {"small_columns": 3, "large_columns": 8}  # randint(1, max): high exclusive
 COLUMN_TRIES = 100
+
+# The reference's later `apartment` layout (HERD_REFERENCE.md §18): a large room with furniture as static
+# rectangles, centre (x, y), length along x, width along y; no corner fillets. Couch (2), TV, coffee table,
+# counters (3). The robot start and the boxes are drawn clear of them (ROBOT_RADIUS; a box's clearance).
+APARTMENT_FURNITURE = (
+    (-0.5, -4.4, 3.0, 1.0),
+    (-1.5, -3.4, 1.5, 3.0),
+    (4.75, -3.0, 0.5, 2.0),
+    (2.6, -2.5, 0.75, 1.5),
+    (-1.5, 4.5, 7.0, 1.0),
+    (-4.5, 3.0, 1.0, 2.0),
+    (-2.0, 1.5, 6.0, 1.5),
+)
+FURNITURE_TRIES = 1000  # robot starts drawn (3 draws each) until one clears the furniture
 
 DIVIDER_LENGTH, DIVIDER_WIDTH = 8.0, 0.5
 DIVIDER_BUFFER = 3.5  # centre y range: buffer + width / 2 = 3.75 m from each wall
@@ -104,11 +118,16 @@ def sample_layout(name: str, rng: np.random.RandomState) -> Layout:
         raise ValueError(f"rng must be a numpy.random.RandomState, got {type(rng).__name__}")
     fixed_room = MIXED_ROOM.get(name)
     name = resolve_layout_name(name, rng)
-    size = fixed_room or name.split("_")[0]
+    size = fixed_room or ("small" if name.startswith("small") else "large")
     length, width = ROOM_LENGTH, ROOM_WIDTH[size]
 
     receptacle_center = np.array([length / 2 - RECEPTACLE_SIZE / 2, width / 2 - RECEPTACLE_SIZE / 2])
     robot_start = _sample_robot_start(rng, length, width)
+    furniture = APARTMENT_FURNITURE if name == "apartment" else ()
+    for _ in range(FURNITURE_TRIES if furniture else 0):
+        if _rect_distance(robot_start[:2], furniture) > ROBOT_RADIUS:
+            break
+        robot_start = _sample_robot_start(rng, length, width)
     columns_xy: list[tuple[float, float]] = []
     divider_y: float | None = None
     if name in COLUMN_MAX:
@@ -116,7 +135,7 @@ def sample_layout(name: str, rng: np.random.RandomState) -> Layout:
     elif name == "large_divider":
         divider_y, robot_start = _sample_divider(rng, length, width, robot_start)
     box_centers, box_headings = _sample_boxes(
-        rng, NUM_BOXES[size], length, width, receptacle_center, columns_xy, divider_y
+        rng, NUM_BOXES[size], length, width, receptacle_center, columns_xy, divider_y, furniture
     )
 
     h = RECEPTACLE_SIZE / 2
@@ -129,6 +148,7 @@ def sample_layout(name: str, rng: np.random.RandomState) -> Layout:
         _rect(0.0, width / 2 + t / 2, length + 2 * t, t),
     ]
     columns = [_rect(x, y, COLUMN_SIZE, COLUMN_SIZE) for x, y in columns_xy]
+    columns += [_rect(*rect) for rect in furniture]
 
     # Room corners TL, TR, BR, BL rotated by -i*90 deg; TR (i=1) holds the receptacle and gets none.
     # With the usual counter-clockwise rotation this convention puts each fillet inside its corner.
@@ -140,7 +160,7 @@ def sample_layout(name: str, rng: np.random.RandomState) -> Layout:
     ]
     corners = []
     for i, position in enumerate(room_corners):
-        if i != 1:
+        if i != 1 and not furniture:  # the apartment has no fillets
             corners.extend(_fillet(position, -i * math.pi / 2))
     divider = None
     if divider_y is not None:
@@ -238,8 +258,9 @@ def _sample_boxes(
     receptacle_center: np.ndarray,
     columns_xy: list[tuple[float, float]],
     divider_y: float | None,
+    furniture: tuple[tuple[float, float, float, float], ...] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Draws 3 per attempt (x, y, heading); rejection against receptacle, columns, divider band, boxes.
+    """Draws 3 per attempt (x, y, heading); rejection against receptacle, columns, divider band, furniture, boxes.
 
     As in the reference, walls, corner fillets and the robot start are not checked (settling resolves it).
     """
@@ -260,6 +281,8 @@ def _sample_boxes(
             continue
         if any(math.hypot(x - ox, y - oy) <= c for ox, oy, c in clearances):
             continue
+        if furniture and _rect_distance((x, y), furniture) <= MIN_BOX_DIST / 2 * BOX_OBSTACLE_SCALE:
+            continue
         if any(math.hypot(x - bx, y - by) <= MIN_BOX_DIST for bx, by, _ in boxes):
             continue
         boxes.append((x, y, heading))
@@ -267,6 +290,12 @@ def _sample_boxes(
         raise RuntimeError(f"could not place {num_boxes} boxes in {BOX_MAX_ATTEMPTS} attempts")
     arr = np.array(boxes, dtype=np.float64).reshape(num_boxes, 3)
     return arr[:, :2].copy(), arr[:, 2].copy()
+
+
+def _rect_distance(xy, rects) -> float:
+    """Distance from a point to the nearest of axis-aligned rectangles (cx, cy, length, width); 0 inside."""
+    x, y = float(xy[0]), float(xy[1])
+    return min(math.hypot(max(abs(x - cx) - hl / 2, 0.0), max(abs(y - cy) - hw / 2, 0.0)) for cx, cy, hl, hw in rects)
 
 
 def _rect(cx: float, cy: float, length: float, width: float) -> np.ndarray:

@@ -28,6 +28,7 @@ EXPECTED = {  # name: (W, boxes, receptacle centre)
     "large_columns": (10.0, 20, (4.25, 4.25)),
     "large_divider": (10.0, 20, (4.25, 4.25)),
     "large_empty": (10.0, 20, (4.25, 4.25)),
+    "apartment": (10.0, 20, (4.25, 4.25)),
 }
 
 
@@ -100,7 +101,7 @@ def test_boxes_spacing_and_clearances(name):
         d = np.linalg.norm(c[:, None] - c[None], axis=-1)[np.triu_indices(len(c), 1)]
         assert d.min() > 0.62
         assert np.linalg.norm(c - lay.receptacle_center, axis=1).min() > 1.272 - EPS
-        for col in column_centers(lay):
+        for col in column_centers(lay) if lay.name != "apartment" else []:  # furniture: tests/world/test_apartment.py
             assert np.linalg.norm(c - col, axis=1).min() > 0.972 - EPS
         if lay.divider is not None:
             y_div = lay.divider[:, 1].mean()
@@ -232,7 +233,7 @@ def test_robot_start_ranges(name):
     assert starts[:, 0].max() - starts[:, 0].min() > 4.0
 
 
-@pytest.mark.parametrize("name", LAYOUT_NAMES)
+@pytest.mark.parametrize("name", [n for n in LAYOUT_NAMES if n != "apartment"])  # it has none: test_apartment.py
 def test_fillets_inside_room(name):
     local = [(0, 0), (0, -1), (0.19134, -0.53806), (0.53806, -0.19134), (1, 0)]
     np.testing.assert_allclose(FILLET_LOCAL, local, atol=1e-5)
