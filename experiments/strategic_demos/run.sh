@@ -7,7 +7,8 @@
 #    more appended to reach 1,000 kept demonstrations (13,748 training samples after suffix augmentation);
 # 3. the lite diffusion low level on them, 8,000 optimizer steps (twice the shipped one's 4,000), shipped
 #    slim to checkpoint_best/;
-# 4. both low levels' paths in held-out rooms on the same SAM's goals (paths_strategic/, paths_avoid/).
+# 4. both low levels' paths in held-out rooms on the same SAM's goals (paths_strategic/, paths_avoid/);
+# 5. a wider low level (1.07 M parameters) on the same data, its paths in the same rooms (paths_wide/).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=experiments/strategic_demos
@@ -28,3 +29,7 @@ for low in strategic avoid; do
   .venv/bin/python -m herd.bench.diffusion_paths --run "$run" --dataset "$data" --rooms 60 --per-room 5 --seed 3 \
     --checkpoint "$sam" --out "$out/paths_$low"
 done
+.venv/bin/python -m herd.train +experiment=diffusion trainer.dataset="$data" run.name=strategic_wide \
+  "diffusion.kwargs.down_dims=[32,64,128]" trainer.total_steps=8000
+.venv/bin/python -m herd.bench.diffusion_paths --run runs/diffusion/strategic_wide/checkpoints/best --dataset "$data" \
+  --rooms 60 --per-room 5 --seed 3 --checkpoint "$sam" --out "$out/paths_wide"
