@@ -87,6 +87,11 @@ def run_record(overrides: Iterable[str], exclude_keys: Iterable[str]) -> dict:
     }
 
 
+def _key(override: str) -> str:
+    """The config key an override sets (`+trainer.lr=0.5` -> `trainer.lr`)."""
+    return override.split("=", 1)[0].lstrip("+~")
+
+
 def check_run_record(run_dir: str | Path, overrides: Iterable[str], exclude_keys: Iterable[str]) -> str | None:
     """Write run.json for a new run folder; for an existing one, the reason it holds another run (or None).
 
@@ -104,8 +109,11 @@ def check_run_record(run_dir: str | Path, overrides: Iterable[str], exclude_keys
             held = {}
         if held.get("hash") not in (None, record["hash"]):
             shown = " ".join(held.get("overrides") or []) or "other overrides"
+            skip = {str(k) for k in exclude_keys}
+            new = [o for o in record["overrides"] if o not in (held.get("overrides") or []) and _key(o) not in skip]
             named = f"another {NAME_KEY}" if given_name(record["overrides"]) else f"{NAME_KEY}=NAME"
-            return f"run folder {run_dir} holds another run ({shown}); give this one {named}"
+            also = f"; this one has {' '.join(new)}" if new else ""
+            return f"run folder {run_dir} holds another run ({shown}){also}; give this one {named}"
         if held.get("hash") == record["hash"]:
             return None
     run_dir.mkdir(parents=True, exist_ok=True)

@@ -31,6 +31,7 @@ def test_one_env_group_file_per_layout():
         "large_empty",
         "large_mixed",
         "small_mixed",
+        "apartment",  # the HeRD authors' later layout (furniture rectangles)
     }
     assert {p.stem for p in (CONF / "env").glob("*.yaml")} == {*LAYOUTS, "_world"}
 

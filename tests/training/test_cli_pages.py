@@ -104,14 +104,14 @@ def test_herd_collect_help_lists_keys_demonstrators_rooms_and_examples_not_the_p
         (
             "herd.train",
             "env=small_emtpy",
-            "env=small_emtpy: env has no option small_emtpy; did you mean small_empty? (env: large_columns, "
-            "large_divider, large_empty, large_mixed, small_columns, small_empty, small_mixed)",
+            "env=small_emtpy: env has no option small_emtpy; did you mean small_empty? (env: apartment, "
+            "large_columns, large_divider, large_empty, large_mixed, small_columns, small_empty, small_mixed)",
         ),
         (
             "herd.collect",
             "env=small_emtpy",
-            "env=small_emtpy: env has no option small_emtpy; did you mean small_empty? (env: large_columns, "
-            "large_divider, large_empty, large_mixed, small_columns, small_empty, small_mixed)",
+            "env=small_emtpy: env has no option small_emtpy; did you mean small_empty? (env: apartment, "
+            "large_columns, large_divider, large_empty, large_mixed, small_columns, small_empty, small_mixed)",
         ),
     ],
 )

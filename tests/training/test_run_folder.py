@@ -159,7 +159,7 @@ def test_a_folder_holding_another_run_is_refused(tmp_path):
     assert check_run_record(folder, again[:3], EXCLUDED) is None  # the same run, given more steps
     refused = check_run_record(folder, again, EXCLUDED)  # another thread count: another run
     assert refused and "holds another run (+experiment=sam run.name=first_try)" in refused
-    assert "another run.name" in refused
+    assert "another run.name" in refused and "this one has run.threads=3;" in refused  # not total_steps
 
 
 def _run(folder, overrides, step=5):

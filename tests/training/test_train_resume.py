@@ -126,7 +126,7 @@ def test_another_config_is_refused_with_a_clear_error(uninterrupted):
     proc = _train(uninterrupted, ("trainer.lr=0.5",))
     out, _ = proc.communicate(timeout=300)
     assert proc.returncode != 0
-    assert "written by another config" in out and "trainer.lr" in out
+    assert "holds another run" in out and "this one has trainer.lr=0.5" in out
 
 
 MINI = ["trainer.batch_size=2", "trainer.buffer_size=16", "logger=none", "run.progress_bar=false"]

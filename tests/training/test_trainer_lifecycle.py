@@ -95,8 +95,10 @@ def test_epsilon_stays_at_eps_init_through_the_warm_up_and_anneals_only_after_it
 def _saved_buffer(folder: Path):
     from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+    from herd.training.replay_files import load_replay
+
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(64))
-    buffer.loads(folder / "buffer")
+    load_replay(buffer, folder / "buffer")  # herd's compressed format (herd.training.replay_files)
     return buffer
 
 
