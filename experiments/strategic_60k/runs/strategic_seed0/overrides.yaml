@@ -1,0 +1,16 @@
+- +experiment=herd
+- seed=0
+- trainer.total_steps=60000
+- run.eval_every=10000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- eval.workers=1
+- run.max_wall_minutes=80
+- run.collector=sync
+- run.compile=true
+- policy.checkpoints.diffusion=experiments/strategic_demos/checkpoint_best
+- diffusion.sampler=ddim
+- run.name=strategic_seed0
