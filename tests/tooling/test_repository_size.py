@@ -9,8 +9,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 # bytes of tracked files under experiments/: the lite-60k tables are 19 runs of about 0.75 MB (a 0.48 MB
 # network, its CSV logs and evaluations); networks of superseded and side runs leave the tree once their
-# results are committed (their READMEs say how to restore them), so a clone stays lean as new runs arrive
-EXPERIMENTS_BUDGET = 20_000_000
+# results are committed (their READMEs say how to restore them), so a clone stays lean as new runs arrive.
+# 22 MB since the strategic low level (1.15 MB), the HeRD run trained with it (0.75 MB) and the harness
+# trials' two GIFs (0.58 MB) arrived; the next side run's network is the first to leave
+EXPERIMENTS_BUDGET = 22_000_000
 GIF_BUDGET = 1_100_000  # one figure GIF (reduced size and frame rate)
 CHECKPOINT_BUDGET = 2_000_000  # one shipped state.pt (herd.io.ship: no optimizer, target net or buffer)
 
