@@ -1,4 +1,4 @@
-# python -m herd.collect demonstrator=scripted episodes=1000 out=<dir> seed=0
+# python -m herd.collect demonstrator=strategic checkpoint=RUN episodes=1000 out=<dir> seed=0
 # One episode is one drive to one goal; kept drives (3 to 32 recorded points, goal reached) are appended
 # to the dataset at `out` (created if missing). Same seed into an empty out: the same dataset.
 defaults:
@@ -7,7 +7,7 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-demonstrator: scripted  # herd.collect.DEMONSTRATORS: scripted | teleop (a pygame window; the teleop extra)
+demonstrator: scripted  # herd.collect.DEMONSTRATORS: scripted (alias avoid) | strategic | teleop (the teleop extra)
 settings: {}  # keyword arguments of the demonstrator, recorded in the dataset (e.g. +settings.NAME=VALUE)
 episodes: 1000  # drives attempted
 out: ???  # dataset folder: created if missing, appended to if it holds a dataset

@@ -50,6 +50,12 @@ def _scripted(overhead: bool = False, **settings: Any) -> Demonstrator:
     return ScriptedDemonstrator(overhead=overhead, **settings)
 
 
+def _strategic(overhead: bool = False, **settings: Any) -> Demonstrator:
+    from herd.data.strategic_demonstrator import StrategicDemonstrator
+
+    return StrategicDemonstrator(overhead=overhead, **settings)
+
+
 def _teleop(overhead: bool = False, **settings: Any) -> Demonstrator:
     from herd.data.teleop import TeleopDemonstrator  # needs the `teleop` extra (pygame): one error without
 
@@ -59,7 +65,14 @@ def _teleop(overhead: bool = False, **settings: Any) -> Demonstrator:
 # name -> factory(overhead=bool, **settings): `overhead` says whether the dataset stores the overhead
 # channel (the demonstrator must then record it), `settings` are the demonstrator's own keyword
 # arguments. The name is recorded as the demonstrations' source. Teleoperation registers "teleop" here.
-DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {"scripted": _scripted, "teleop": _teleop}
+# "avoid" is the avoiding scripted demonstrator ("scripted", its first name, stays for old commands);
+# "strategic" simulates candidate drives and pushes boxes on the way when it pays (the paper's human).
+DEMONSTRATORS: dict[str, Callable[..., Demonstrator]] = {
+    "avoid": _scripted,
+    "scripted": _scripted,
+    "strategic": _strategic,
+    "teleop": _teleop,
+}
 
 
 def default_goal_source(world_cfg: Any, checkpoint: str | None, epsilon: float, rng: np.random.Generator) -> GoalSource:
@@ -186,7 +199,7 @@ def collect(
         world_dict = asdict(world_config) if hasattr(world_config, "__dataclass_fields__") else world_config
         run = storage.add_run(
             {
-                "source": demonstrator,  # the registry name: scripted | teleop (schema.SOURCES)
+                "source": demonstrator,  # the registry name (schema.SOURCES)
                 "settings": _jsonable(dict(getattr(demo, "settings", {}) or {})),
                 "checkpoint": None if checkpoint is None else str(Path(checkpoint).resolve()),
                 "epsilon": float(epsilon),

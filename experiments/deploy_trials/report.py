@@ -65,8 +65,15 @@ def plot(path: Path) -> None:
             t = np.r_[0.0, np.sort(r["deliveries_s"]) / 60, r["minutes"]]
             n = np.r_[0, np.arange(1, len(r["deliveries_s"]) + 1), len(r["deliveries_s"])]
             label = f"{policy.split(' ')[0]}, wall friction {friction:g}" if i == 0 else None
-            ax.step(t, n, where="post", color=colours[folder.split("_")[0]], ls="-" if friction == 1 else "--",
-                    alpha=0.8, label=label)
+            ax.step(
+                t,
+                n,
+                where="post",
+                color=colours[folder.split("_")[0]],
+                ls="-" if friction == 1 else "--",
+                alpha=0.8,
+                label=label,
+            )
     ax.set_xlabel("robot time (min)")
     ax.set_ylabel("boxes delivered")
     ax.set_xlim(0, 25)

@@ -4,8 +4,8 @@ Training adds noise with the reference's diffusers DDPMScheduler (100 steps, squ
 epsilon prediction, x0 clipped to [-1, 1]). Sampling by default is the paper's text ("15-step DDIM"),
 diffusers' DDIMScheduler at eta 0, deterministic given the noise; `sampler="ddpm"` is the reference code's
 own sampler, the same DDPMScheduler with 15 skipped ("leading") steps [84, 78, ..., 6, 0] (what every
-commit of that code ran). Inpainting pins waypoint 0 to the start and waypoint T-1 to the goal before every model call and
-once after the last step. All noise comes from the caller's generator(s), so a policy that seeds one
+commit of that code ran). Inpainting pins waypoint 0 to the start and waypoint T-1 to the goal before every
+model call and once after the last step. All noise comes from the caller's generator(s), so a policy that seeds one
 generator per episode is reproducible without every call drawing the same noise (the reference's quirk).
 Everything here is in normalised space; `sample_waypoints` wraps the loop with a
 herd.data.normalizer.DemoNormalizer for raw world-frame inputs and outputs.

@@ -20,7 +20,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from herd.training.collector_choice import COLLECTORS
 
-
 _FOLDER_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")  # run.name: one folder, safe for Hydra
 
 
@@ -43,6 +42,7 @@ def non_negative(*names: str):
 
     return check
 
+
 def _threads_problems(threads: int | str) -> list[str]:
     from herd.io.threads import thread_count
 
@@ -51,7 +51,6 @@ def _threads_problems(threads: int | str) -> list[str]:
     except ValueError as err:
         return [str(err)]
     return []
-
 
 
 @dataclass
