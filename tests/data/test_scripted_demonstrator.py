@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from one_box_room import one_box_room
 
 from herd.data.recording import RECORD_SPACING
 from herd.data.scripted_demonstrator import ScriptedDemonstrator
@@ -43,41 +44,30 @@ def test_points_every_spacing_with_the_goal_last():
         assert np.allclose(state[:8].reshape(4, 2).mean(axis=0), xy, atol=1e-5)
 
 
-def _one_box_room(robot: tuple[float, float, float], box: tuple[float, float]) -> BoxDeliveryWorld:
-    world = BoxDeliveryWorld(CFG, seed=0)
-    world.reset()
-    for i in reversed(range(1, world.num_boxes_left)):
-        world.scene.remove_box(i)
-    world.scene.set_box_pose(0, box[0], box[1], 0.0)
-    world.scene.set_robot_pose(*robot)
-    world.restore(world.snapshot())  # settle the bookkeeping (box distances, observation) on the new scene
-    return world
-
-
 def test_goes_around_a_box_on_the_straight_route_that_a_push_would_move_away_from_home():
     # the receptacle is at (4.25, 4.25); pushing this box along -x takes it further away
     robot, box, goal = (3.0, -2.0, math.pi), (0.0, -2.0), np.array([-3.0, -2.0])
-    world = _one_box_room(robot, box)
+    world = one_box_room(robot, box)
     drive = ScriptedDemonstrator().drive(world, goal)
     assert drive.reached and drive.info["boxes_disturbed"] == 0
     assert np.min(np.hypot(*(drive.positions[:-1] - box).T)) > 0.9  # kept clear of the box
     assert drive.info["odometry"] < 1.3 * 6.0  # a modest detour
-    shortest = _one_box_room(robot, box)
+    shortest = one_box_room(robot, box)
     shortest.step(path=shortest.plan_path(goal))
     assert np.hypot(*(shortest.scene.box_centers()[0] - box)) > 0.1  # the plain shortest path pushes it
 
 
 def test_nudges_a_box_on_the_way_that_a_push_brings_home():
     robot, box, goal = (-2.0, 1.0, 0.3), (0.25, 1.75), np.array([2.5, 2.5])
-    world = _one_box_room(robot, box)
+    world = one_box_room(robot, box)
     drive = ScriptedDemonstrator().drive(world, goal)
     assert drive.reached and drive.info["boxes_disturbed"] == 1 and drive.info["box_progress"] > 0.3
-    avoid = _one_box_room(robot, box)  # nudging off (the full weight): it goes around instead
+    avoid = one_box_room(robot, box)  # nudging off (the full weight): it goes around instead
     assert ScriptedDemonstrator(nudge_weight=3.0).drive(avoid, goal).info["boxes_disturbed"] == 0
 
 
 def test_goal_on_a_wall_is_reached_and_a_corner_goal_ends_short_without_touching():
-    world = _one_box_room((0.0, 0.0, 0.0), (-3.0, -3.0))
+    world = one_box_room((0.0, 0.0, 0.0), (-3.0, -3.0))
     wall = ScriptedDemonstrator().drive(world, np.array([5.0, 0.5]))  # on the wall's face: clipped goals
     assert wall.reached and not wall.info["collision"] and wall.info["wall_gap"] > 0.1  # bumper to wall
     corner = ScriptedDemonstrator().drive(world, np.array([4.95, -4.95]))  # inside a corner fillet

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from one_box_room import one_box_room
 
 from herd.collect import DEMONSTRATORS
 from herd.data.scripted_demonstrator import ScriptedDemonstrator
@@ -17,22 +18,11 @@ from herd.world import BoxDeliveryWorld
 CFG = {"layout": "large_empty", "inactivity_cutoff": 10**9}
 
 
-def _one_box_room(robot: tuple[float, float, float], box: tuple[float, float]) -> BoxDeliveryWorld:
-    world = BoxDeliveryWorld(CFG, seed=0)
-    world.reset()
-    for i in reversed(range(1, world.num_boxes_left)):
-        world.scene.remove_box(i)
-    world.scene.set_box_pose(0, box[0], box[1], 0.0)
-    world.scene.set_robot_pose(*robot)
-    world.restore(world.snapshot())
-    return world
-
-
 def test_pushes_a_box_home_on_the_way_where_the_avoider_goes_around():
     # the receptacle is at (4.25, 4.25): this box, beside the way to the goal, is worth a short push home
     robot, box, goal = (-2.0, 2.0, 0.0), (1.0, 3.0), np.array([3.0, 2.0])
-    strategic = StrategicDemonstrator().drive(_one_box_room(robot, box), goal)
-    avoid = ScriptedDemonstrator().drive(_one_box_room(robot, box), goal)
+    strategic = StrategicDemonstrator().drive(one_box_room(robot, box), goal)
+    avoid = ScriptedDemonstrator().drive(one_box_room(robot, box), goal)
     assert strategic.reached and avoid.reached
     assert strategic.info["strategy"] == "push" and strategic.info["box_progress"] > 2.0
     assert avoid.info["box_progress"] < 0.1
@@ -43,7 +33,7 @@ def test_pushes_a_box_home_on_the_way_where_the_avoider_goes_around():
 def test_leaves_a_box_alone_when_pushing_it_home_costs_more_than_it_saves():
     # the box lies on the way but pushing it home is a long detour from a goal in the other direction
     robot, box, goal = (3.0, -2.0, math.pi), (0.0, -2.0), np.array([-3.0, -2.0])
-    drive = StrategicDemonstrator().drive(_one_box_room(robot, box), goal)
+    drive = StrategicDemonstrator().drive(one_box_room(robot, box), goal)
     assert drive.reached and drive.info["strategy"] == "avoid" and abs(drive.info["box_progress"]) < 0.05
 
 
