@@ -9,8 +9,13 @@ eval_every: 5000
 eval_episodes: 10  # greedy episodes per layout in each periodic evaluation
 eval_seed: 1000  # stream seed of the periodic evaluation: held out from the test seed eval.seed
 progress_bar: true
-channels_last: false  # CUDA only
-bf16: false  # autocast the Q-network's forward passes and the loss in bfloat16 (for CUDA; CPU runs it, slowly)
+# The cheaper update (experiments/speed/README.md): channels-last (NHWC) Q-network weights and input, and
+# bfloat16 autocast of the update's forward passes and loss (backward and SGD step stay float32). Off by
+# default: the paper's float32 arithmetic, bit-identical to earlier runs. On a CPU with avx512_bf16 both
+# together ran the lite update at batch 32 in about 0.7x the time and learned within the training seeds'
+# spread (experiments/speed/update_learning.md); where the CPU lacks bf16 instructions bf16 is slower.
+channels_last: false
+bf16: false
 # sync: collect a step, then learn, in one process (bit-identical run to run). overlap: the Double DQN
 # updates of step k run in a learner process while step k+1 is collected, the actor's weights one update
 # round behind (herd/training/overlap.py; bit-identical run to run, not to sync), one torch thread each

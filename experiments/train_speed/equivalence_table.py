@@ -1,16 +1,19 @@
 """equivalence/<mode>_seed<k>/eval_seed<e>/summary.json -> the per-seed table, each mode's mean with its
 training-seed standard error (of the mean over training seeds of each seed's 20-episode mean), and the
-difference overlap - sync with the standard error of a difference of two independent means.
+difference of the second mode minus the first with the standard error of a difference of two independent
+means. Runs may come from several folders (a new mode against a baseline committed elsewhere).
 
     python experiments/train_speed/equivalence_table.py experiments/train_speed/equivalence
+    python experiments/train_speed/equivalence_table.py experiments/train_speed/equivalence \
+        experiments/speed/update_learning --modes sync clbf16
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import statistics
-import sys
 from pathlib import Path
 
 from herd.evaluation.seed_spread import mean_se
@@ -30,11 +33,12 @@ def load(root: Path) -> dict[tuple[str, int, int], tuple[float, float, int]]:
     return rows
 
 
-def main(root: str) -> None:
-    rows = load(Path(root))
-    print("| collector | training seed | best at step | eval seed 1: boxes / distance (m) | eval seed 2 |")
+def main(roots: list[str], modes: tuple[str, str] = MODES) -> None:
+    rows = {k: v for root in roots for k, v in load(Path(root)).items() if k[0] in modes}
+    first, second = modes
+    print("| mode | training seed | best at step | eval seed 1: boxes / distance (m) | eval seed 2 |")
     print("|---|---|---|---|---|")
-    for mode, seed in sorted({(m, s) for m, s, _ in rows}, key=lambda k: (MODES.index(k[0]), k[1])):
+    for mode, seed in sorted({(m, s) for m, s, _ in rows}, key=lambda k: (modes.index(k[0]), k[1])):
         cells = [
             f"{rows[(mode, seed, e)][0]:.2f} / {rows[(mode, seed, e)][1]:.0f}" if (mode, seed, e) in rows else "-"
             for e in (1, 2)
@@ -42,12 +46,12 @@ def main(root: str) -> None:
         step = next(v[2] for (m, s, _), v in rows.items() if (m, s) == (mode, seed))
         print(f"| {mode} | {seed} | {step} | {cells[0]} | {cells[1]} |")
     print(
-        "\n| eval seed | sync: seeds, boxes, distance (m) | overlap: seeds, boxes, distance (m) "
-        "| overlap - sync: boxes | distance (m) |\n|---|---|---|---|---|"
+        f"\n| eval seed | {first}: seeds, boxes, distance (m) | {second}: seeds, boxes, distance (m) "
+        f"| {second} - {first}: boxes | distance (m) |\n|---|---|---|---|---|"
     )
     for e in (1, 2, "both"):
         cells, stats = [], {}
-        for mode in MODES:
+        for mode in modes:
             per_seed = {}
             for (m, s, es), v in rows.items():
                 if m == mode and (es == e or e == "both"):
@@ -64,12 +68,16 @@ def main(root: str) -> None:
         diff = ["-", "-"]
         if len(stats) == 2:
             diff = [
-                f"{stats['overlap'][k][0] - stats['sync'][k][0]:+.{p}f} ± "
-                f"{math.hypot(stats['overlap'][k][1], stats['sync'][k][1]):.{p}f}"
+                f"{stats[second][k][0] - stats[first][k][0]:+.{p}f} ± "
+                f"{math.hypot(stats[second][k][1], stats[first][k][1]):.{p}f}"
                 for k, p in ((0, 2), (1, 0))
             ]
         print(f"| {e} | {cells[0]} | {cells[1]} | {diff[0]} | {diff[1]} |")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("roots", nargs="+", help="folders holding <mode>_seed<k>/eval_seed<e>/summary.json")
+    parser.add_argument("--modes", nargs=2, default=list(MODES), help="the baseline mode, then the new one")
+    args = parser.parse_args()
+    main(args.roots, tuple(args.modes))

@@ -4,7 +4,8 @@
 
 One update is what training does per env step: DQNLoss (online forward on s and s', target forward on
 s'), backward, grad-norm clipping, SGD step and HardUpdate bookkeeping. `act_ms` is QValueActor on one
-unbatched observation without grad. Times are medians after `--warmup` untimed iterations.
+unbatched observation without grad. `--bf16`, `--channels-last` and `--compile` are the options of
+experiments/speed/update.md, each measurable on its own. Times are medians after `--warmup` untimed iterations.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ def bench(
     net_kw: dict | None = None,
     seed: int = 0,
     compile_net: bool = False,
+    channels_last: bool = False,
 ) -> dict:
     """Time `iters` full updates and `act_iters` greedy actions; returns the JSON record.
 
@@ -57,6 +59,8 @@ def bench(
     dev = torch.device(device)
     net = make_qnet(qnet, **(net_kw or {}))
     params, flops = count_params(net), count_flops(net, batch_size=1)
+    if channels_last:
+        net.use_channels_last()
     dqn = make_double_dqn(net.to(dev), amp_dtype=torch.bfloat16 if bf16 else None)
     if compile_net:
         compile_qnet(dqn)
@@ -101,6 +105,7 @@ def bench(
         "device": str(dev) if dev.type == "cpu" else torch.cuda.get_device_name(dev),
         "bf16": bf16,
         "compile": compile_net,
+        "channels_last": channels_last,
         "torch": torch.__version__,
     }
 
@@ -119,6 +124,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--net-kw", type=json.loads, default=None, help=kw_help)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--compile", action="store_true", help="torch.compile the Q-network (run.compile)")
+    ap.add_argument("--channels-last", action="store_true", help="NHWC weights and input (run.channels_last)")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
     set_threads(args.threads)
@@ -133,6 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.net_kw,
         args.seed,
         args.compile,
+        args.channels_last,
     )
     if args.json:
         print(json.dumps(rec), flush=True)

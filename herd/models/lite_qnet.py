@@ -62,7 +62,7 @@ class LiteQNet(SpatialQNet):
     def q_map(self, obs: torch.Tensor) -> torch.Tensor:
         # The 1/255 is folded into the (tiny) stem weights: no full-resolution float division.
         w = self.stem_conv.weight * obs_scale(obs)
-        h = F.relu(F.conv2d(obs.float(), w, self.stem_conv.bias, stride=self.stem))
+        h = F.relu(F.conv2d(self.as_float(obs), w, self.stem_conv.bias, stride=self.stem))
         skips = []
         for level in self.enc:
             h = level(h)

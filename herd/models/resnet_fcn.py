@@ -67,7 +67,7 @@ class ResNetFCN(SpatialQNet):
         self.head3 = nn.Conv2d(32, 1, 1)
 
     def q_map(self, obs: torch.Tensor) -> torch.Tensor:
-        x = obs.float() / 255 if obs.dtype == torch.uint8 else obs  # torchvision ToTensor
+        x = self.as_float(obs) / 255 if obs.dtype == torch.uint8 else self.as_float(obs)  # torchvision ToTensor
         x = F.relu(self.head1(self.trunk(x)))
         x = F.interpolate(x, scale_factor=2, mode="bilinear", align_corners=True)
         x = F.relu(self.head2(x))

@@ -23,8 +23,27 @@ def obs_scale(obs: torch.Tensor) -> float:
 class SpatialQNet(nn.Module):
     """Base class: subclasses map a raw [B,4,96,96] observation (uint8, or float in [0,1]) to [B,1,96,96]."""
 
+    channels_last: bool = False  # set by use_channels_last(): the input is converted to match the weights
+
+    def use_channels_last(self, enabled: bool = True) -> SpatialQNet:
+        """Store the conv weights channels-last (NHWC) and feed the input so, or back to NCHW; in place.
+
+        Why: oneDNN's NCHW path reorders every small-channel activation to its blocked layout and back;
+        on the AVX-512 CPU of experiments/speed the lite update at batch 32 ran 0.6-0.7x as long NHWC.
+        The arithmetic is the same, the summation order not: float-tolerance equal, not bit-identical.
+        """
+        self.to(memory_format=torch.channels_last if enabled else torch.contiguous_format)
+        self.channels_last = bool(enabled)
+        return self
+
     def q_map(self, obs: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
+
+    def as_float(self, obs: torch.Tensor) -> torch.Tensor:
+        """The observation as float32 (unscaled) in the weights' layout. Converted after the cast: a uint8
+        NHWC copy took 2.2 ms at batch 32 here, the float one 1.3 ms (PyTorch's byte permute is scalar)."""
+        x = obs.float()
+        return x.contiguous(memory_format=torch.channels_last) if self.channels_last else x
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """[*B,4,96,96] -> [*B,9216]; any leading batch dims, none included (QValueActor may call it

@@ -53,8 +53,8 @@ def build_env(cfg: Any, seed: int | None) -> TransformedEnv:
 
 def build_qnet(cfg: Any, device: torch.device) -> torch.nn.Module:
     net = make_qnet(cfg.qnet.name, **dict(cfg.qnet.get("kwargs") or {})).to(device)
-    if device.type == "cuda" and cfg.run.channels_last:
-        net = net.to(memory_format=torch.channels_last)
+    if cfg.run.channels_last:
+        net.use_channels_last()
     return net
 
 

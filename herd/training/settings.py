@@ -65,7 +65,7 @@ class RunSettings:
     eval_episodes: int  # episodes per layout in each periodic evaluation
     eval_seed: int  # stream seed of the periodic evaluation, held out from the test seed eval.seed
     progress_bar: bool
-    channels_last: bool  # CUDA only
+    channels_last: bool  # NHWC Q-network weights and input (SpatialQNet.use_channels_last)
     bf16: bool  # autocast the forward passes and the loss in bfloat16
     max_wall_minutes: float  # > 0: checkpoint and stop after this many minutes (resume by running again)
     # sync: collect, then learn, in one process; overlap: the learner in a second process, one round behind;

@@ -72,3 +72,17 @@ def test_exploration_is_built_on_the_trainer_device(tmp_path, monkeypatch):
     monkeypatch.setattr(q_actor, "EGreedyModule", spy)
     trainer = DQNTrainer(_compose("device=cpu"), tmp_path)
     assert len(built) == 1 and built[0].get("device") == trainer.device == torch.device("cpu")
+
+
+def test_channels_last_applies_on_the_cpu(tmp_path):
+    trainer = DQNTrainer(_compose("run.channels_last=true", "device=cpu"), tmp_path)
+    assert trainer.net.channels_last
+    assert trainer.net.stem_conv.weight.is_contiguous(memory_format=torch.channels_last)
+    trainer.buffer.extend(random_batch(8, torch.Generator().manual_seed(0)))
+    trainer.learn(1)
+    assert trainer.net.stem_conv.weight.is_contiguous(memory_format=torch.channels_last)  # the step keeps it
+
+
+def test_channels_last_is_off_by_default(tmp_path):
+    trainer = DQNTrainer(_compose("device=cpu"), tmp_path)
+    assert not trainer.net.channels_last and trainer.net.stem_conv.weight.is_contiguous()
