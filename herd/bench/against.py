@@ -92,11 +92,13 @@ def last_json(text: str) -> dict[str, Any]:
 
 
 def run_in(tree: Path, module: str, args: Sequence[str], files: Sequence[str], python: str, where: str) -> Run:
-    """`python -m module args` from the current folder with `tree` first on PYTHONPATH."""
+    """`python -m module args` from the current folder, importing `herd` from `tree` only."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(tree), env.get("PYTHONPATH", "")) if p)
     with tempfile.TemporaryDirectory(prefix="herd-against-") as out:
-        argv = [python, "-m", module, *(a.replace(OUT, out) for a in args)]
+        # -P: no current folder first on sys.path (run from a checkout, it would shadow the tree); the
+        # editable install's finder comes after PYTHONPATH, and child processes inherit the parent's path
+        argv = [python, "-P", "-m", module, *(a.replace(OUT, out) for a in args)]
         tic = time.perf_counter()
         done = subprocess.run(argv, env=env, capture_output=True, text=True)
         wall = time.perf_counter() - tic

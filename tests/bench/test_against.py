@@ -10,13 +10,24 @@ import pytest
 
 from herd.bench.against import THIS, Run, compare, last_json, main, resolve_commit, summarize
 
-PROBE = """import json, pathlib, sys
-version = {version}
-out = pathlib.Path(sys.argv[1])
-version = version * (10 if "--fast" in sys.argv else 1)
-(out / "rows.csv").write_text("row " + str({rows}))
-print("noise before the record")
-print(json.dumps({{"version": version, "ms": 10.0 * version, "name": "probe"}}))
+PROBE = """import json, multiprocessing, pathlib, sys
+import herd
+
+
+def where(_):
+    import herd
+    return herd.__file__
+
+
+if __name__ == "__main__":
+    with multiprocessing.get_context("spawn").Pool(1) as pool:  # as the learner and eval workers start
+        child = pool.map(where, [0])[0]
+    version = {version} * (10 if "--fast" in sys.argv else 1)
+    out = pathlib.Path(sys.argv[1])
+    (out / "rows.csv").write_text("row " + str({rows}))
+    print("noise before the record")
+    record = {{"version": version, "ms": 10.0 * version, "name": "probe"}}
+    print(json.dumps({{**record, "herd": herd.__file__, "child_herd": child}}))
 """
 
 
@@ -25,9 +36,11 @@ def _git(repo: Path, *args: str) -> str:
 
 
 def _commit_probe(repo: Path, version: int, rows: int) -> str:
-    (repo / "probe").mkdir(exist_ok=True)
-    (repo / "probe" / "__main__.py").write_text(PROBE.format(version=version, rows=rows))
-    _git(repo, "add", "probe")
+    """A `herd` package (the installed herd's name, so its editable finder must not win) with the probe."""
+    (repo / "herd").mkdir(exist_ok=True)
+    (repo / "herd" / "__init__.py").write_text("")
+    (repo / "herd" / "probe.py").write_text(PROBE.format(version=version, rows=rows))
+    _git(repo, "add", "herd")
     _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", f"v{version}")
     return _git(repo, "rev-parse", "HEAD").strip()
 
@@ -43,18 +56,22 @@ def repo(tmp_path: Path) -> Path:
 def test_each_tree_runs_its_own_code_and_the_ratio_is_this_over_the_commit(repo: Path) -> None:
     old = _commit_probe(repo, version=1, rows=7)
     _commit_probe(repo, version=3, rows=7)
-    s = compare(old[:8], "probe", ["{out}"], rounds=2, files=["rows.csv"], progress=False, repo=repo)
+    s = compare(old[:8], "herd.probe", ["{out}"], rounds=2, files=["rows.csv"], progress=False, repo=repo)
     base = s["baseline"]
     assert [r["version"] for r in s["records"][base]] == [1, 1]
     assert [r["version"] for r in s["records"][THIS]] == [3, 3]
     assert s["this_over_baseline"]["ms"] == pytest.approx(3.0)
     assert s["files_match"] == {"rows.csv": True}
-    assert (repo / ".bench-trees" / old[:12] / "probe" / "__main__.py").read_text().count("version = 1")
+    tree = repo / ".bench-trees" / old[:12]
+    for record in s["records"][base]:  # the commit's herd, in the command and in its child processes
+        assert Path(record["herd"]).parent.parent == tree and Path(record["child_herd"]).parent.parent == tree
+    for record in s["records"][THIS]:
+        assert Path(record["herd"]).parent.parent == repo and Path(record["child_herd"]).parent.parent == repo
 
 
 def test_also_adds_arguments_in_this_tree_only(repo: Path) -> None:
     old = _commit_probe(repo, version=1, rows=7)
-    s = compare(old, "probe", ["{out}"], rounds=1, progress=False, repo=repo, also=["--fast"])
+    s = compare(old, "herd.probe", ["{out}"], rounds=1, progress=False, repo=repo, also=["--fast"])
     assert [r["version"] for r in s["records"][s["baseline"]]] == [1]
     assert [r["version"] for r in s["records"][THIS]] == [10]
     assert s["this_tree_also"] == ["--fast"]
@@ -63,7 +80,7 @@ def test_also_adds_arguments_in_this_tree_only(repo: Path) -> None:
 def test_differing_files_are_reported(repo: Path) -> None:
     old = _commit_probe(repo, version=1, rows=7)
     _commit_probe(repo, version=2, rows=8)
-    s = compare(old, "probe", ["{out}"], rounds=1, files=["rows.csv"], progress=False, repo=repo)
+    s = compare(old, "herd.probe", ["{out}"], rounds=1, files=["rows.csv"], progress=False, repo=repo)
     assert s["files_match"] == {"rows.csv": False}
 
 
@@ -76,14 +93,14 @@ def test_unknown_commit_is_one_clear_error(repo: Path) -> None:
 
 def test_a_failing_command_names_the_tree(repo: Path) -> None:
     old = _commit_probe(repo, version=1, rows=1)
-    with pytest.raises(RuntimeError, match="probe failed in commit"):
-        compare(old, "probe", [], rounds=1, progress=False, repo=repo)  # no {out}: sys.argv[1] missing
+    with pytest.raises(RuntimeError, match="herd.probe failed in commit"):
+        compare(old, "herd.probe", [], rounds=1, progress=False, repo=repo)  # no {out}: sys.argv[1] missing
 
 
 def test_file_without_out_placeholder_is_refused(repo: Path) -> None:
     old = _commit_probe(repo, version=1, rows=1)
     with pytest.raises(ValueError, match="no argument of the command contains"):
-        compare(old, "probe", ["x"], files=["rows.csv"], progress=False, repo=repo)
+        compare(old, "herd.probe", ["x"], files=["rows.csv"], progress=False, repo=repo)
 
 
 def test_last_json_skips_other_lines() -> None:
