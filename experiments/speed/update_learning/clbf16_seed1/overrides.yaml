@@ -1,0 +1,14 @@
+- +experiment=sam
+- env=small_empty
+- trainer.total_steps=20000
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.max_wall_minutes=150
+- run.collector=sync
+- run.channels_last=true
+- run.bf16=true
+- seed=1
+- run.name=update_clbf16_seed1

@@ -1,0 +1,12 @@
+- +experiment=sam
+- env=small_empty
+- trainer.total_steps=400
+- run.eval_episodes=5
+- run.threads=1
+- run.progress_bar=false
+- eval.log_videos=false
+- eval.episodes=0
+- run.eval_every=0
+- run.collector=sync
+- seed=0
+- run.name=identity_fp32_seed0
