@@ -9,6 +9,7 @@ import pymunk
 from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp  # the C API of pinned pymunk 7.4.0, for the per-step hot loop
 
+from herd.world import chipmunk as cpk
 from herd.world import controller as ctl
 from herd.world.config import (
     BOX_SIZE,
@@ -30,6 +31,9 @@ BOX_HALF = BOX_SIZE / 2
 # Bounding radii (body origin to farthest shape point) for the free-motion test.
 ROBOT_BOUND = max(math.hypot(x, y) for x, y in ROBOT_BUMPER_POLY + ROBOT_MAIN_POLY) + SHAPE_RADIUS
 BOX_BOUND = BOX_HALF * math.sqrt(2) + SHAPE_RADIUS
+# Contact loop and wall push-out through Chipmunk from compiled code (chipmunk.py); False: the Python path
+# below, which computes the same numbers (tests/world/test_compiled_physics.py compares the two).
+COMPILED = cpk.SUPPORTED
 
 
 def _wheel_polys() -> list[list[tuple[float, float]]]:
@@ -46,8 +50,7 @@ def _wheel_polys() -> list[list[tuple[float, float]]]:
 def _push_out(body, arbiter: pymunk.Arbiter) -> float:
     """Reference `prevent_boundary_intersection`: reflect and halve velocity, move the body out by the depth.
 
-    Works on Chipmunk's structs directly (`body` is a cpBody pointer): this runs for every body touching
-    a wall at every physics step, and pymunk's Python objects cost several times the physics itself.
+    The Python twin of chipmunk._push_out (`body` is a cpBody pointer), used where that one is not.
     """
     points = _cp.cpArbiterGetContactPointSet(arbiter._arbiter)
     nx, ny = points.normal.x, points.normal.y
@@ -69,6 +72,9 @@ def _box_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, scene: PhysicsScene)
     _push_out(scene._body_a[0], arbiter)
 
 
+_ROBOT_WALL, _BOX_WALL = _robot_wall, _box_wall  # replaced ones (a test's spy) run instead of the compiled
+
+
 class PhysicsScene:
     """One episode's pymunk space; rebuilt at every reset so that episodes never share solver state."""
 
@@ -78,14 +84,38 @@ class PhysicsScene:
         self.space.iterations = config.iterations
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 0.0  # velocity fully removed every step: boxes move only while pushed
-        self.robot_hit_obstacle = False
+        self.compiled = COMPILED
         self._body_a, self._body_b = _ffi.new("cpBody **"), _ffi.new("cpBody **")  # out-params for the handler
-        self.space.on_collision(ROBOT_TYPE, STATIC_TYPE, pre_solve=_robot_wall, data=self)
-        self.space.on_collision(BOX_TYPE, STATIC_TYPE, pre_solve=_box_wall, data=self)
+        self.robot = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self._ctx = cpk.new_context(self.space, self.robot)  # holds the robot-static flag, compiled or not
+        self._install_handlers()
         self._add_statics(layout)
-        self.robot = self._add_robot(layout.robot_start)
+        self._add_robot(layout.robot_start)
         self.boxes: list[pymunk.Body] = [self._add_box(c) for c in layout.box_centers]
         self.box_ids = list(range(len(self.boxes)))  # original index of each remaining box
+        self._bodies = self._box_addresses()
+
+    def _install_handlers(self) -> None:
+        for (a, b), handler, python, compiled in (
+            ((ROBOT_TYPE, STATIC_TYPE), _robot_wall, _ROBOT_WALL, cpk.ROBOT_WALL),
+            ((BOX_TYPE, STATIC_TYPE), _box_wall, _BOX_WALL, cpk.BOX_WALL),
+        ):
+            if self.compiled and handler is python:
+                cpk.install_pre_solve(self.space, a, b, compiled, self._ctx)
+            else:
+                self.space.on_collision(a, b, pre_solve=handler, data=self)
+
+    def _box_addresses(self) -> np.ndarray:
+        return np.array([cpk.address(b._body) for b in self.boxes], dtype=np.int64)
+
+    @property
+    def robot_hit_obstacle(self) -> bool:
+        """The value the last robot-static contact call left (the reference's collision flag)."""
+        return bool(self._ctx[cpk.FLAG])
+
+    @robot_hit_obstacle.setter
+    def robot_hit_obstacle(self, value: bool) -> None:
+        self._ctx[cpk.FLAG] = 1 if value else 0
 
     def _add_statics(self, layout: Layout) -> None:
         static = self.space.static_body
@@ -98,8 +128,8 @@ class PhysicsScene:
             shape.filter = pymunk.ShapeFilter(categories=STATIC_CATEGORY)
             self.space.add(shape)
 
-    def _add_robot(self, start: np.ndarray) -> pymunk.Body:
-        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    def _add_robot(self, start: np.ndarray) -> None:
+        body = self.robot
         body.position = (float(start[0]), float(start[1]))
         body.angle = float(start[2])
         main = pymunk.Poly(body, ROBOT_MAIN_POLY)
@@ -114,7 +144,6 @@ class PhysicsScene:
             shapes.append(part)
         self.robot_main = main
         self.space.add(body, *shapes)
-        return body
 
     def _add_box(self, center: np.ndarray) -> pymunk.Body:
         body = pymunk.Body()
@@ -138,6 +167,10 @@ class PhysicsScene:
 
     def box_poses(self) -> np.ndarray:
         """(n, 3) x, y, angle of the remaining boxes (read through the C API: this runs in the step loop)."""
+        if self.compiled:
+            if len(self._bodies) != len(self.boxes):
+                self._bodies = self._box_addresses()
+            return cpk.box_poses(self._ctx, self._bodies)
         get_p, get_a = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
         out = np.empty((len(self.boxes), 3))
         for i, b in enumerate(self.boxes):
@@ -191,6 +224,8 @@ class PhysicsScene:
         this loop sets no shapes or bodies that the wrappers would need to track.
         Returns the robot pose, the steps taken and whether the main body hit a static obstacle.
         """
+        if self.compiled:
+            return cpk.follow(self._ctx, path, heads, st, p, x, y, th, max_steps, self.config.dt)
         step_on = ctl.finish_then_command
         body, space, dt = self.robot._body, self.space._space, self.config.dt
         set_v, set_w, step = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity, _cp.cpSpaceStep
@@ -211,6 +246,24 @@ class PhysicsScene:
             if status != ctl.RUNNING:
                 break
         return x, y, th, n, hit_any
+
+    def drive(
+        self,
+        path: np.ndarray,
+        heads: np.ndarray,
+        st: np.ndarray,
+        p: np.ndarray,
+        statics: np.ndarray,
+        skip: bool,
+        recheck: int,
+    ) -> tuple[int, int, bool]:
+        """The whole path in one compiled call (BoxDeliveryWorld._follow without a recorder; `compiled` only).
+
+        Returns the physics steps, those through pymunk and whether the main body hit a static obstacle.
+        """
+        if len(self._bodies) != len(self.boxes):
+            self._bodies = self._box_addresses()
+        return cpk.drive(self._ctx, self._bodies, path, heads, st, p, statics, skip, recheck, self.config.dt)
 
     def box_in_static(self, index: int) -> bool:
         """True if a vertex of box `index` lies inside a wall, column, divider or corner."""
@@ -243,4 +296,5 @@ class PhysicsScene:
         """Remove the box at list position `index`; returns its original id."""
         body = self.boxes.pop(index)
         self.space.remove(body, *body.shapes)
+        self._bodies = self._box_addresses()
         return self.box_ids.pop(index)

@@ -405,6 +405,9 @@ class BoxDeliveryWorld:
         pose = np.array([x, y, th])
         skip = self.config.physics.skip_free_motion
         scene.robot_hit_obstacle = False
+        if recorder is None and scene.compiled:  # the same loop as below, in one compiled call
+            steps, contact, hit_any = scene.drive(path, heads, st, p, self._statics, skip, RECHECK_EVERY)
+            return st, steps, contact, hit_any
         hit_any = False
         steps = contact = 0
         chunk = RECHECK_EVERY
