@@ -94,6 +94,10 @@ class PhysicsScene:
         self.boxes: list[pymunk.Body] = [self._add_box(c) for c in layout.box_centers]
         self.box_ids = list(range(len(self.boxes)))  # original index of each remaining box
         self._bodies = self._box_addresses()
+        # box_in_static's point query, without pymunk's per-call objects (every box has _add_box's square)
+        self._static_filter = pymunk.ShapeFilter(mask=STATIC_CATEGORY)
+        self._query = _ffi.new("cpPointQueryInfo *")
+        self._box_local = [tuple(v) for v in next(iter(self.boxes[0].shapes)).get_vertices()] if self.boxes else []
 
     def _install_handlers(self) -> None:
         for (a, b), handler, python, compiled in (
@@ -267,12 +271,10 @@ class PhysicsScene:
 
     def box_in_static(self, index: int) -> bool:
         """True if a vertex of box `index` lies inside a wall, column, divider or corner."""
-        body = self.boxes[index]
-        shape = next(iter(body.shapes))
-        mask = pymunk.ShapeFilter(mask=STATIC_CATEGORY)
-        for v in shape.get_vertices():
-            hit = self.space.point_query_nearest(body.local_to_world(v), 0.0, mask)
-            if hit is not None and hit.distance <= 0.0:
+        body, space, query, mask = self.boxes[index]._body, self.space._space, self._query, self._static_filter
+        for v in self._box_local:
+            hit = _cp.cpSpacePointQueryNearest(space, _cp.cpBodyLocalToWorld(body, v), 0.0, mask, query)
+            if hit and query.distance <= 0.0:  # Space.point_query_nearest: a shape, at this distance
                 return True
         return False
 

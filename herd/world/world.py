@@ -121,6 +121,7 @@ class BoxDeliveryWorld:
         self.cspaces = configuration_spaces(self.static_map)
         self.planner = Planner(self.geom, self.cspaces)
         self.planner.set_receptacle(layout.receptacle_center)
+        self._distance_memo: dict[tuple[float, float], float] = {}  # box centre -> receptacle_distance
         self.scene = PhysicsScene(layout, self.config.physics)
         self.scene.step(
             max(1, round(self.config.physics.reset_settle_steps * ctl.REFERENCE_DT / self.config.physics.dt))
@@ -476,7 +477,15 @@ class BoxDeliveryWorld:
         return teleports
 
     def _box_distances(self) -> np.ndarray:
-        return np.array([self.planner.receptacle_distance(c) for c in self.scene.box_centers()])
+        """Receptacle path length of each box; a box still where it was keeps its number (no recomputation)."""
+        memo = self._distance_memo
+        out = []
+        for x, y in self.scene.box_centers().tolist():
+            d = memo.get((x, y))
+            if d is None:
+                d = memo[x, y] = self.planner.receptacle_distance((x, y))
+            out.append(d)
+        return np.array(out)
 
     def _deliver(self) -> list[int]:
         """Remove boxes whose four vertices lie inside the receptacle; returns their list positions."""
