@@ -123,3 +123,37 @@ def static_distance(x, y, polys):
             q = (e + 1) % 4
             best = min(best, _segment_distance(x, y, polys[m, e, 0], polys[m, e, 1], polys[m, q, 0], polys[m, q, 1]))
     return best
+
+
+@njit(cache=True)
+def bounding_discs(polys):
+    """(M, 3) centre x, y and radius of a disc holding each polygon of an (M, 4, 2) pack."""
+    out = np.empty((polys.shape[0], 3))
+    for m in range(polys.shape[0]):
+        cx = (polys[m, 0, 0] + polys[m, 1, 0] + polys[m, 2, 0] + polys[m, 3, 0]) / 4
+        cy = (polys[m, 0, 1] + polys[m, 1, 1] + polys[m, 2, 1] + polys[m, 3, 1]) / 4
+        r = 0.0
+        for k in range(4):
+            r = max(r, math.hypot(polys[m, k, 0] - cx, polys[m, k, 1] - cy))
+        out[m, 0], out[m, 1], out[m, 2] = cx, cy, r
+    return out
+
+
+@njit(cache=True)
+def static_within(x, y, polys, discs, limit):
+    """`static_distance(x, y, polys) <= limit` (limit > 0), skipping polygons whose disc lies beyond limit.
+
+    A skipped polygon is more than 1 micrometre farther than `limit`, far beyond rounding: same answer.
+    """
+    for m in range(polys.shape[0]):
+        reach = limit + discs[m, 2] + 1e-6
+        dx, dy = x - discs[m, 0], y - discs[m, 1]
+        if dx * dx + dy * dy > reach * reach:
+            continue
+        if _inside(x, y, polys[m]):
+            return True
+        for e in range(4):
+            q = (e + 1) % 4
+            if _segment_distance(x, y, polys[m, e, 0], polys[m, e, 1], polys[m, q, 0], polys[m, q, 1]) <= limit:
+                return True
+    return False

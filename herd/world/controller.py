@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from herd.world.clearance import robot_box_gap, static_distance
+from herd.world.clearance import bounding_discs, robot_box_gap, static_within
 from herd.world.config import ControllerConfig
 
 # State vector slots.
@@ -170,12 +170,13 @@ def advance_free(path, heads, st, pose, boxes, statics, p, hit=False, max_steps=
     recorder's stop: it changes where the loop pauses, never the motion).
     """
     dt = p[P_DT]
+    discs = bounding_discs(statics)
     n = 0
     while st[STATUS] == RUNNING and n < max_steps:
         x, y, th = pose[0], pose[1], pose[2]
         vx, vy, w = command(path, heads, st, x, y, th, p)
         sweep = (math.hypot(vx, vy) + abs(w) * p[P_ROBOT_BOUND]) * dt
-        if static_distance(x, y, statics) <= p[P_ROBOT_BOUND] + sweep + STATIC_MARGIN:
+        if static_within(x, y, statics, discs, p[P_ROBOT_BOUND] + sweep + STATIC_MARGIN):
             return n
         reach = p[P_ROBOT_BOUND] + p[P_BOX_BOUND] + sweep + CONTACT_MARGIN
         for b in range(boxes.shape[0]):
