@@ -6,6 +6,7 @@ import math
 
 import cv2
 import numpy as np
+from numba import njit
 from scipy import special
 
 from herd.world.config import LOCAL_MAP_PIXELS, PX_PER_M, ROBOT_FOOTPRINT, ROBOT_RADIUS
@@ -81,6 +82,33 @@ def robot_footprint(pose: np.ndarray) -> np.ndarray:
     c, s = math.cos(theta), math.sin(theta)
     fp = np.asarray(ROBOT_FOOTPRINT, dtype=np.float64)
     return fp @ np.array([[c, s], [-s, c]]) + (x, y)
+
+
+@njit(cache=True)
+def _gather(obs, crop, rows, cols, valid, lut, robot_field, rec_flat, oi, oj, map_rows, map_cols):
+    """Channels 0, 2 and 3 from the rotation's source pixels, in one pass (the numpy expressions, fused).
+
+    Channel 0 reads the semantic crop; 2 and 3 the robot and receptacle distances (pixels past the map
+    read 0), each shifted to a minimum of 0 and scaled to uint8 as `np.clip(v * 255, 0, 255)`.
+    """
+    n_r, n_c = rows.shape
+    robot = np.empty((n_r, n_c))
+    rec = np.empty((n_r, n_c))
+    lo_robot = lo_rec = np.inf
+    for r in range(n_r):
+        for c in range(n_c):
+            i, j, ok = rows[r, c], cols[r, c], valid[r, c]
+            obs[0, r, c] = lut[crop[i, j]] if ok else lut[0]
+            gi, gj = i + oi, j + oj
+            ok = ok and 0 <= gi < map_rows and 0 <= gj < map_cols
+            vr = robot_field[gi * map_cols + gj] / PX_PER_M / DIST_NORM_M * DIST_CHANNEL_SCALE if ok else 0.0
+            vc = rec_flat[gi * map_cols + gj] if ok else 0.0
+            robot[r, c], rec[r, c] = vr, vc
+            lo_robot, lo_rec = min(lo_robot, vr), min(lo_rec, vc)
+    for r in range(n_r):
+        for c in range(n_c):
+            obs[2, r, c] = np.uint8(min(max((robot[r, c] - lo_robot) * 255, 0.0), 255.0))
+            obs[3, r, c] = np.uint8(min(max((rec[r, c] - lo_rec) * 255, 0.0), 255.0))
 
 
 class ObservationBuilder:
@@ -159,20 +187,10 @@ class ObservationBuilder:
 
         rows, cols, valid = rotation_source_coords(90.0 - math.degrees(pose[2]))
         obs = np.empty((4, OUT, OUT), dtype=np.uint8)
-        obs[0] = _SEG_LUT[crop.ravel()[rows * CROP + cols] * valid]
         obs[1] = self._mask
-
-        if oi >= 0 and oj >= 0 and oi + CROP <= geom.rows and oj + CROP <= geom.cols:
-            flat = rows * geom.cols + cols + (oi * geom.cols + oj)
-        else:  # crop reaches past the map: those pixels read as obstacle (distance 0)
-            gi, gj = rows + oi, cols + oj
-            valid = valid & (gi >= 0) & (gi < geom.rows) & (gj >= 0) & (gj < geom.cols)
-            flat = np.clip(gi, 0, geom.rows - 1) * geom.cols + np.clip(gj, 0, geom.cols - 1)
-        robot_vals = scale_distance(robot_field.ravel()[flat]) * valid
-        rec_vals = self._rec_flat[flat] * valid
-        for k, local in ((2, robot_vals), (3, rec_vals)):
-            local = local - local.min()
-            obs[k] = np.clip(local * 255, 0, 255).astype(np.uint8)
+        # past the map, pixels read as obstacle (distance 0)
+        flat_field = np.ascontiguousarray(robot_field).ravel()
+        _gather(obs, crop, rows, cols, valid, _SEG_LUT, flat_field, self._rec_flat, oi, oj, geom.rows, geom.cols)
         return obs
 
 
