@@ -1,6 +1,6 @@
 """against.jsonl (experiments/speed/against.sh) -> the markdown tables of experiments/speed/README.md.
 
-    .venv/bin/python experiments/speed/table.py experiments/speed/against.jsonl > experiments/speed/tables.md
+.venv/bin/python experiments/speed/table.py experiments/speed/against.jsonl > experiments/speed/tables.md
 """
 
 from __future__ import annotations

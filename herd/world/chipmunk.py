@@ -21,7 +21,6 @@ from numba.extending import intrinsic
 from pymunk._chipmunk import ffi, lib
 
 from herd.world import controller as ctl
-from herd.world.recorder import UNLIMITED
 
 SUPPORTED = platform.machine().lower() in ("x86_64", "amd64") and sys.platform != "win32"
 
@@ -248,7 +247,7 @@ def drive(ctx, bodies, path, heads, st, p, statics, skip, recheck, dt):
         if skip:
             pose[0], pose[1], pose[2] = x, y, th
             hit = ctx[FLAG] != 0
-            n = ctl.advance_free(path, heads, st, pose, box_poses(ctx, bodies), statics, p, hit, UNLIMITED)
+            n = ctl.advance_free(path, heads, st, pose, box_poses(ctx, bodies), statics, p, hit, ctl.UNLIMITED)
             chunk = recheck if n else min(8 * recheck, 2 * chunk)
             if n:
                 steps += n

@@ -157,8 +157,11 @@ def finish_then_command(path, heads, st, x0, y0, x1, y1, th1, hit, p):
     return status, vx, vy, w
 
 
+UNLIMITED = 1 << 62  # advance_free's step cap when nothing (no motion recorder) needs the loop to pause
+
+
 @njit(cache=True)
-def advance_free(path, heads, st, pose, boxes, statics, p, hit=False, max_steps=1 << 62):
+def advance_free(path, heads, st, pose, boxes, statics, p, hit=False, max_steps=UNLIMITED):
     """Integrate the kinematic robot without pymunk while nothing can touch it this physics step.
 
     Boxes are quasi-static (damping 0), so a step in which the robot's swept hull stays clear of every box

@@ -15,11 +15,12 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from herd.world.controller import UNLIMITED
+
 if TYPE_CHECKING:
     from herd.world.physics import PhysicsScene
 
 DEFAULT_SPACING = 0.3  # m: the reference's WAYPOINT_MOVING_THRESHOLD / 2 (herd.data.recording.RECORD_SPACING)
-UNLIMITED = 1 << 62
 
 
 class RecordedWorld(Protocol):

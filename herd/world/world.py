@@ -16,7 +16,7 @@ from herd.world.layout import Layout, resolve_layout_name, sample_layout
 from herd.world.observation import ObservationBuilder, low_dim_state
 from herd.world.physics import BOX_BOUND, ROBOT_BOUND, PhysicsScene
 from herd.world.planning import Planner
-from herd.world.recorder import UNLIMITED, MotionRecorder
+from herd.world.recorder import MotionRecorder
 from herd.world.render import render_frame
 from herd.world.rewards import step_terms
 
@@ -416,7 +416,7 @@ class BoxDeliveryWorld:
         if recorder is not None:
             recorder.start(np.array([x, y]))
         while st[ctl.STATUS] == ctl.RUNNING:
-            cap = UNLIMITED if recorder is None else recorder.steps_before_due(x, y, max_move)
+            cap = ctl.UNLIMITED if recorder is None else recorder.steps_before_due(x, y, max_move)
             if skip:
                 pose[:] = x, y, th
                 hit = scene.robot_hit_obstacle  # stays as the last contact left it: no contact runs here
