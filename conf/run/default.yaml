@@ -23,6 +23,7 @@ bf16: false
 # a resumed run keeps the collector it started with (herd/training/collector_choice.py)
 collector: auto
 learner_threads: 0  # overlap: torch threads of the learner process (0: run.threads)
+retain_freed_memory: true  # glibc keeps freed blocks: no page faults per update, same numbers (herd.io.allocator)
 # torch.compile the Q-network (the update) and, with one env, the diffusion low level's sampler: faster
 # steps after a one-time compile (about 5 min the first time on a machine, then cached by inductor);
 # float-tolerance, not bit-for-bit, equal to eager (experiments/train_speed)

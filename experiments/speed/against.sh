@@ -12,7 +12,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 base=${BASE:-c9ed12a}
-out=experiments/speed/against.jsonl
+out=${OUT:-experiments/speed/against.jsonl}  # OUT=... TABLES=... for a second sample
+tables=${TABLES:-experiments/speed/tables.md}
 py=.venv/bin/python
 against() { $py -m herd.bench.against "$base" --json "$@" | sed "s/^{/{\"section\": \"$section\", /" >> "$out"; }
 D="policy.checkpoints.diffusion=$PWD/experiments/diffusion_paths/checkpoint_best diffusion.sampler=ddim"
@@ -42,5 +43,5 @@ for section in "$@"; do
     *) echo "unknown section $section (update, train, eval, world)" >&2; exit 2 ;;
   esac
 done
-$py experiments/speed/table.py "$out" > experiments/speed/tables.md
-cat experiments/speed/tables.md
+$py experiments/speed/table.py "$out" > "$tables"
+cat "$tables"

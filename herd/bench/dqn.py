@@ -20,6 +20,7 @@ from collections.abc import Sequence
 import torch
 from tensordict import TensorDict
 
+from herd.io.allocator import add_retain_memory_option, minor_faults, retain_freed_memory
 from herd.io.threads import add_threads_option, set_threads
 from herd.models import QNETS, make_qnet
 from herd.models.flops import count_flops, count_params
@@ -77,7 +78,9 @@ def bench(
 
     for _ in range(warmup):
         update_once()
+    faults = minor_faults()
     update_s = [update_once() for _ in range(iters)]
+    faults_per_update = (minor_faults() - faults) / iters
 
     one = TensorDict({"observation": batch["observation"][0]}, [])
     act_s = []
@@ -99,6 +102,7 @@ def bench(
         "update_ms": update_ms,
         "update_ms_min": 1e3 * min(update_s),
         "updates_per_s": 1e3 / update_ms,
+        "minor_faults_per_update": faults_per_update,  # pages the kernel had to map in (herd.io.allocator)
         "act_ms": 1e3 * _median(act_s),
         "iters": iters,
         "threads": torch.get_num_threads(),
@@ -125,9 +129,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--compile", action="store_true", help="torch.compile the Q-network (run.compile)")
     ap.add_argument("--channels-last", action="store_true", help="NHWC weights and input (run.channels_last)")
+    add_retain_memory_option(ap)
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
     set_threads(args.threads)
+    retained = retain_freed_memory(args.retain_freed_memory)
     rec = bench(
         args.qnet,
         args.batch_size,
@@ -141,6 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.compile,
         args.channels_last,
     )
+    rec["retain_freed_memory"] = retained
     if args.json:
         print(json.dumps(rec), flush=True)
     else:

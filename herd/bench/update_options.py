@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import torch
 
 from herd.bench.cli import print_record
+from herd.io.allocator import add_retain_memory_option, retain_freed_memory
 from herd.io.threads import add_threads_option, set_threads
 from herd.models import QNETS, make_qnet
 from herd.training.double_dqn import DoubleDQN, compile_qnet, make_double_dqn, random_batch
@@ -105,12 +106,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--compile", action="store_true", help="torch.compile each option's Q-network")
     ap.add_argument("--json", action="store_true", help="one JSON line with the machine")
     add_threads_option(ap, default=1)
+    add_retain_memory_option(ap)
     args = ap.parse_args(argv)
     set_threads(args.threads)
+    retained = retain_freed_memory(args.retain_freed_memory)
     try:
         rec = bench(args.options, args.qnet, args.batch_size, args.rounds, args.block, args.seed, args.compile)
     except ValueError as err:
         ap.error(str(err))
+    rec["retain_freed_memory"] = retained
     if args.json:
         print_record(rec, True, ())
         return 0

@@ -47,6 +47,7 @@ from torch import nn
 from torchrl.collectors import Collector
 
 from herd.envs.specs import REWARD_TERMS
+from herd.io.allocator import retain_freed_memory
 from herd.io.checkpoint import (
     Checkpointer,
     load_checkpoint,
@@ -241,6 +242,8 @@ class DQNTrainer(RunLogger):
             self.config = OmegaConf.to_container(cfg, resolve=True)
         # overlap: one process per core, so run.threads=0 is one thread each too (herd.io.threads)
         threads = set_threads(cfg.run.threads, "run.threads", per_process=self.collector == "overlap")
+        retain = bool(cfg.run.get("retain_freed_memory", True))
+        retain_freed_memory(retain)
         torch.manual_seed(int(cfg.seed))
         np.random.seed(int(cfg.seed) % 2**32)
         self.net = build_qnet(cfg, self.device)
@@ -270,7 +273,9 @@ class DQNTrainer(RunLogger):
         # run.collector=overlap: the Double DQN updates run in this learner process (started on first use)
         compiled = bool(cfg.run.get("compile", False))
         learner_threads = int(cfg.run.get("learner_threads", 0)) or threads
-        self.learner = LearnerProcess(self.dqn, self.buffer, learner_threads, compiled) if self.overlapped else None
+        self.learner = (
+            LearnerProcess(self.dqn, self.buffer, learner_threads, compiled, retain) if self.overlapped else None
+        )
         if compiled and not self.overlapped:
             compile_qnet(self.dqn)
         if compiled and self.low_level is not None and int(cfg.run.num_envs) == 1:  # batch-1 paths: one graph

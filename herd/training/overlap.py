@@ -39,17 +39,21 @@ import torch.multiprocessing as mp
 from tensordict import TensorDictBase
 from torch import nn
 
+from herd.io.allocator import retain_freed_memory
 from herd.training.double_dqn import DoubleDQN, compile_qnet
 from herd.training.stop_signal import SignalsBlocked, ignore_stop_signals
 
 
-def _learner_main(conn: Any, dqn: DoubleDQN, storage: TensorDictBase, threads: int, compile_net: bool) -> None:
+def _learner_main(
+    conn: Any, dqn: DoubleDQN, storage: TensorDictBase, threads: int, compile_net: bool, retain_memory: bool
+) -> None:
     """The learner process: for each batch of indices, the Double DQN updates on those storage rows.
 
     Ctrl-C and SIGTERM are the trainer's to handle (herd.training.stop_signal): it finishes the round,
     checkpoints and closes the pipe, which ends this process.
     """
     ignore_stop_signals()
+    retain_freed_memory(retain_memory)  # before the first update allocates (herd.io.allocator)
     if threads:
         torch.set_num_threads(threads)
     if compile_net:
@@ -110,8 +114,11 @@ def share_filled_rows(storage: TensorDictBase, filled: int) -> None:
 class LearnerProcess:
     """One learner process, started on the first `submit`; at most one round of updates in flight."""
 
-    def __init__(self, dqn: DoubleDQN, buffer: Any, threads: int = 1, compile_net: bool = False) -> None:
+    def __init__(
+        self, dqn: DoubleDQN, buffer: Any, threads: int = 1, compile_net: bool = False, retain_memory: bool = True
+    ) -> None:
         self.dqn, self.buffer, self.threads, self.compile_net = dqn, buffer, int(threads), bool(compile_net)
+        self.retain_memory = bool(retain_memory)
         self._process: Any = None
         self._conn: Any = None
         self.busy = False
@@ -125,7 +132,7 @@ class LearnerProcess:
         share_filled_rows(storage, len(self.buffer))
         ctx = mp.get_context("spawn")  # not fork: the parent has torch's and numba's threads running
         parent, child = ctx.Pipe()
-        args = (child, self.dqn, storage, self.threads, self.compile_net)
+        args = (child, self.dqn, storage, self.threads, self.compile_net, self.retain_memory)
         process = ctx.Process(target=_learner_main, args=args, daemon=True, name="herd-learner")
         try:
             with SignalsBlocked():  # the learner starts with them blocked, then ignores them

@@ -72,6 +72,8 @@ class RunSettings:
     # auto: overlap on two or more cores (herd.training.collector_choice)
     collector: str = "auto"
     learner_threads: int = 0  # overlap: torch threads of the learner process (0: run.threads)
+    # keep freed blocks in the process (glibc malloc): no page faults per update; herd.io.allocator
+    retain_freed_memory: bool = True
     # torch.compile the Q-network's update and HeRD's diffusion sampler (one env); minutes to compile once
     compile: bool = False
     name: str | None = None  # the run folder's name (null: from the overrides, herd.io.run_names)
