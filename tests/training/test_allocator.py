@@ -1,6 +1,7 @@
 """herd.io.allocator: with freed memory retained, a Double DQN update stops page-faulting its activations."""
 
 import json
+import mmap
 import subprocess
 import sys
 
@@ -28,6 +29,9 @@ def test_a_retained_update_maps_almost_no_new_pages():
 
 def test_disabled_changes_nothing_and_new_pages_are_counted():
     assert retain_freed_memory(False) is False
+    block = mmap.mmap(-1, 8 << 20)  # fresh anonymous pages: the kernel maps each on its first write
     before = minor_faults()
-    block = bytearray(8 << 20)  # zeroed by the kernel on first touch: at least a fault per page mapped
-    assert len(block) and minor_faults() > before
+    for offset in range(0, len(block), 4096):
+        block[offset] = 1
+    assert minor_faults() - before >= 1000
+    block.close()
