@@ -4,8 +4,8 @@ Why: glibc serves an allocation above its mmap threshold (128 KiB at start, rais
 freed) with a fresh mmap and returns it to the kernel on free, and trims the heap's top above 128 KiB. A
 Double DQN update allocates and frees dozens of 0.3 to 4.7 MB activations, so every one came back as
 new pages: measured on the 2-core AVX-512 VM of experiments/speed, the lite update at batch 32 took 2,100
-to 4,100 minor page faults and 5 to 8 ms of kernel time per update, and with this setting none (bf16 +
-channels-last 28 to 35 ms against 42 to 46 ms). The numbers computed do not change, only where the bytes
+to 4,100 minor page faults and 5 to 8 ms of kernel time per update, with this setting 10 to 80 faults and
+none (bf16 + channels-last 28 to 35 ms against 40 to 46 ms). The numbers computed do not change, only where the bytes
 live. The cost: the process keeps its peak heap instead of giving freed blocks back to the kernel.
 `run.retain_freed_memory=false` (or `--no-retain-freed-memory` on the benchmarks) keeps glibc's behaviour.
 """
