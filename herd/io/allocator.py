@@ -3,10 +3,11 @@
 Why: glibc serves an allocation above its mmap threshold (128 KiB at start, raised as such blocks are
 freed) with a fresh mmap and returns it to the kernel on free, and trims the heap's top above 128 KiB. A
 Double DQN update allocates and frees dozens of 0.3 to 4.7 MB activations, so every one came back as
-new pages: measured on the 2-core AVX-512 VM of experiments/speed, the lite update at batch 32 took 2,100
-to 4,100 minor page faults and 5 to 8 ms of kernel time per update, with this setting 10 to 80 faults and
-none (bf16 + channels-last 28 to 35 ms against 40 to 46 ms). The numbers computed do not change, only where the bytes
-live. The cost: the process keeps its peak heap instead of giving freed blocks back to the kernel.
+new pages: on the 2-core AVX-512 VM of experiments/speed, about 3,400 to 3,900 minor page faults per lite
+update at batch 32, and 1 to 53 with this setting (faults.sh); with it the bf16 + channels-last update
+measured 0.65x commit c9ed12a's float32 one (against_retain.sh), 0.77x to 0.79x before it. The numbers
+computed do not change, only where the bytes live. The cost: the process keeps its peak heap instead of
+giving freed blocks back to the kernel.
 `run.retain_freed_memory=false` (or `--no-retain-freed-memory` on the benchmarks) keeps glibc's behaviour.
 """
 

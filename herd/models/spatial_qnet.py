@@ -28,8 +28,9 @@ class SpatialQNet(nn.Module):
     def use_channels_last(self, enabled: bool = True) -> SpatialQNet:
         """Store the conv weights channels-last (NHWC) and feed the input so, or back to NCHW; in place.
 
-        Why: oneDNN's NCHW path reorders every small-channel activation to its blocked layout and back;
-        on the AVX-512 CPU of experiments/speed the lite update at batch 32 ran 0.6-0.7x as long NHWC.
+        Why: oneDNN's NCHW path reorders every small-channel activation to its blocked layout and back.
+        On the AVX-512 CPU of experiments/speed it pays with bf16 only (whose NHWC kernels are the fast
+        ones); alone, the lite update at batch 32 took about as long as NCHW.
         The arithmetic is the same, the summation order not: float-tolerance equal, not bit-identical.
         """
         self.to(memory_format=torch.channels_last if enabled else torch.contiguous_format)

@@ -93,7 +93,7 @@ class PhysicsScene:
         self._add_robot(layout.robot_start)
         self.boxes: list[pymunk.Body] = [self._add_box(c) for c in layout.box_centers]
         self.box_ids = list(range(len(self.boxes)))  # original index of each remaining box
-        self._bodies = self._box_addresses()
+        self._bodies = self._box_addresses()  # the boxes' cpBody addresses; remove_box keeps them in step
         # box_in_static's point query, without pymunk's per-call objects (every box has _add_box's square)
         self._static_filter = pymunk.ShapeFilter(mask=STATIC_CATEGORY)
         self._query = _ffi.new("cpPointQueryInfo *")
@@ -172,8 +172,6 @@ class PhysicsScene:
     def box_poses(self) -> np.ndarray:
         """(n, 3) x, y, angle of the remaining boxes (read through the C API: this runs in the step loop)."""
         if self.compiled:
-            if len(self._bodies) != len(self.boxes):
-                self._bodies = self._box_addresses()
             return cpk.box_poses(self._ctx, self._bodies)
         get_p, get_a = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
         out = np.empty((len(self.boxes), 3))
@@ -265,8 +263,6 @@ class PhysicsScene:
 
         Returns the physics steps, those through pymunk and whether the main body hit a static obstacle.
         """
-        if len(self._bodies) != len(self.boxes):
-            self._bodies = self._box_addresses()
         return cpk.drive(self._ctx, self._bodies, path, heads, st, p, statics, skip, recheck, self.config.dt)
 
     def box_in_static(self, index: int) -> bool:
